@@ -1,0 +1,67 @@
+//! Error types of the library, one enum per layer.
+//!
+//! [`InputError`] is everything a user can get wrong in a study file, a `--set` override or a curve
+//! file: each variant names the file, the key (or line and column) and the offending value, and
+//! renders as one line. The binary maps it to exit code 2. [`Error`] adds the failures that are not
+//! the input's fault (a result file that cannot be written).
+
+use std::path::PathBuf;
+
+/// A bad input: a study file, an override, or a draft-gear curve file.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum InputError {
+    #[error("{file}: cannot read: {reason}")]
+    Unreadable { file: String, reason: String },
+    #[error("{file}: {reason}")]
+    Syntax { file: String, reason: String },
+    #[error("{file}: missing required key `{key}`")]
+    Missing { file: String, key: String },
+    #[error("{file}: unknown key `{key}`{hint}")]
+    Unknown {
+        file: String,
+        key: String,
+        hint: String,
+    },
+    #[error("{file}: key `{key}` = {value}: {reason}")]
+    BadValue {
+        file: String,
+        key: String,
+        value: String,
+        reason: String,
+    },
+    #[error("{file}: line {line}, column `{column}` = {value}: {reason}")]
+    BadCell {
+        file: String,
+        line: usize,
+        column: String,
+        value: String,
+        reason: String,
+    },
+    #[error("{file}: {reason}")]
+    BadTable { file: String, reason: String },
+    #[error("--set {arg}: {reason}")]
+    BadOverride { arg: String, reason: String },
+}
+
+/// Any failure of the library.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error(transparent)]
+    Input(#[from] InputError),
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: {reason}")]
+    Output { path: PathBuf, reason: String },
+}
+
+impl Error {
+    /// True when the user's input is at fault (exit code 2).
+    pub fn is_input(&self) -> bool {
+        matches!(self, Error::Input(_))
+    }
+}
+
+pub type Result<T, E = Error> = std::result::Result<T, E>;

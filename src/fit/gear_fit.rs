@@ -1,0 +1,278 @@
+//! The draft-gear loops fitted as smooth functions of travel and impact speed.
+//!
+//! In: the tested loops of a curve file ([`GearLoops`]), each a loading and an unloading branch at
+//! one impact speed. Out: a [`GearFit`], from which [`GearFit::law`] collapses, once per case, the
+//! [`GearLaw`] at that case's impact speed: two degree-8 polynomials in normalised travel that the
+//! step loop evaluates in Horner form.
+//!
+//! The fit, per branch, is a tensor-product Bernstein polynomial
+//! `F(ξ, u) = Σ_j Σ_k a_jk B_j^8(ξ) B_k^K(u)` in normalised travel `ξ = x / x_ref(u)` and
+//! normalised speed `u = (V − V_min)/(V_max − V_min)`, with `K = min(3, loops − 1)` and `x_ref(u)`,
+//! the tested travel, a degree-`K` Bernstein fit to each loop's largest travel. The coefficients
+//! are found by least squares weighted by each loop's peak force (so every loop is fitted to the
+//! same relative accuracy), under the constraint `a_{j+1,k} >= a_jk >= 0`, solved as a
+//! non-negative least-squares problem in the increments (faer QR inside Lawson–Hanson). Because
+//! Bernstein polynomials in `u` are non-negative on `[0, 1]`, every curve `F(·, u)` then has
+//! non-decreasing Bernstein coefficients in `ξ` and is non-decreasing in travel, at every speed
+//! inside the tested range, not just at the tested ones.
+//!
+//! Outside the tested speeds `u` is clamped to `[0, 1]`: a case faster than the fastest loop uses
+//! the fastest loop, a slower case the slowest. Points of a loading branch at zero travel are not
+//! fitted: at `Δx <= 0` the gear force is zero by the contact rule, and the preload jump of the
+//! loading branch happens there.
+
+use super::nnls::{lstsq, nnls};
+use crate::error::InputError;
+use crate::model::gear::{gear_force, GearLaw, GEAR_COEFFS, GEAR_DEGREE};
+use crate::study::GearLoops;
+
+/// Largest degree of the fit in impact speed.
+pub const MAX_SPEED_DEGREE: usize = 3;
+
+/// The fitted loops.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GearFit {
+    /// Slowest and fastest tested impact speed (m/s).
+    pub speed_min_m_s: f64,
+    pub speed_max_m_s: f64,
+    /// Degree `K` in normalised speed.
+    pub speed_degree: usize,
+    /// Bernstein coefficients of the tested travel `x_ref(u)` (m), `K + 1` of them.
+    pub travel_ref_m: Vec<f64>,
+    /// Loading branch `a_jk` (N), index `j (K + 1) + k`.
+    pub load_n: Vec<f64>,
+    /// Unloading branch `a_jk` (N), index `j (K + 1) + k`.
+    pub unload_n: Vec<f64>,
+    /// Largest tabulated travel of any loop (m): where the gear goes solid by default.
+    pub largest_travel_m: f64,
+    /// How well each tabulated branch is reproduced.
+    pub residuals: Vec<BranchResidual>,
+}
+
+/// Fit residuals of one branch of one loop.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BranchResidual {
+    pub impact_speed_m_s: f64,
+    pub branch: &'static str,
+    pub points: usize,
+    /// Largest `|fit − table|` over the branch's points (N).
+    pub max_abs_n: f64,
+    /// Root mean square of `fit − table` (N).
+    pub rms_n: f64,
+    /// The loop's peak force (N): the reference of the relative residual.
+    pub loop_peak_force_n: f64,
+}
+
+impl BranchResidual {
+    /// `max_abs_n / loop_peak_force_n`.
+    pub fn max_relative(&self) -> f64 {
+        self.max_abs_n / self.loop_peak_force_n
+    }
+}
+
+/// All Bernstein basis polynomials of degree `n` at `t`.
+pub fn bernstein(n: usize, t: f64) -> Vec<f64> {
+    (0..=n)
+        .map(|j| binomial(n, j) * t.powi(j as i32) * (1.0 - t).powi((n - j) as i32))
+        .collect()
+}
+
+fn binomial(n: usize, k: usize) -> f64 {
+    (0..k).fold(1.0, |acc, i| acc * (n - i) as f64 / (i + 1) as f64)
+}
+
+/// Monomial coefficients (ascending) of `Σ c_j B_j^n(t)`.
+pub fn bernstein_to_monomial(c: &[f64]) -> Vec<f64> {
+    let n = c.len() - 1;
+    let mut m = vec![0.0; n + 1];
+    for (j, &cj) in c.iter().enumerate() {
+        for i in 0..=(n - j) {
+            let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
+            m[j + i] += sign * cj * binomial(n, j) * binomial(n - j, i);
+        }
+    }
+    m
+}
+
+/// Design-matrix entry of increment `i` at normalised travel `xi`: `Σ_{j>=i} B_j(min(ξ, 1))`
+/// plus, past `ξ = 1`, the linear continuation `D (ξ − 1)` carried by the last increment.
+fn increment_basis(i: usize, xi: f64) -> f64 {
+    let inside = xi.clamp(0.0, 1.0);
+    let tail: f64 = bernstein(GEAR_DEGREE, inside)[i..].iter().sum();
+    let continuation = if i == GEAR_DEGREE {
+        GEAR_DEGREE as f64 * (xi - inside)
+    } else {
+        0.0
+    };
+    tail + continuation
+}
+
+impl GearFit {
+    /// Fits the loops; `file` names the curve file in errors.
+    pub fn fit(loops: &GearLoops, file: &str) -> Result<GearFit, InputError> {
+        let ls = &loops.loops;
+        let speed_min_m_s = ls.first().map_or(0.0, |l| l.impact_speed_m_s);
+        let speed_max_m_s = ls.last().map_or(0.0, |l| l.impact_speed_m_s);
+        let speed_degree = MAX_SPEED_DEGREE.min(ls.len().saturating_sub(1));
+        let mut fit = GearFit {
+            speed_min_m_s,
+            speed_max_m_s,
+            speed_degree,
+            travel_ref_m: vec![],
+            load_n: vec![],
+            unload_n: vec![],
+            largest_travel_m: ls.iter().map(|l| l.peak_travel_m()).fold(0.0, f64::max),
+            residuals: vec![],
+        };
+        let u: Vec<f64> = ls
+            .iter()
+            .map(|l| fit.normalised_speed(l.impact_speed_m_s))
+            .collect();
+        let bu: Vec<Vec<f64>> = u.iter().map(|&u| bernstein(speed_degree, u)).collect();
+        fit.travel_ref_m = lstsq(
+            &bu,
+            &ls.iter().map(|l| l.peak_travel_m()).collect::<Vec<_>>(),
+        );
+        for i in 0..=100 {
+            let x = fit.travel_ref(i as f64 / 100.0);
+            if !(x > 0.0) {
+                return Err(InputError::BadTable {
+                    file: file.to_string(),
+                    reason: format!(
+                        "the fitted tested travel is not positive between the loops ({x} m)"
+                    ),
+                });
+            }
+        }
+        let kk = speed_degree + 1;
+        for branch in ["load", "unload"] {
+            let mut rows = Vec::new();
+            let mut rhs = Vec::new();
+            for (l, lp) in ls.iter().enumerate() {
+                let xref = fit.travel_ref(u[l]);
+                let weight = 1.0 / lp.peak_force_n();
+                let points = if branch == "load" {
+                    &lp.load
+                } else {
+                    &lp.unload
+                };
+                for &(x, f) in points.iter().filter(|p| branch == "unload" || p.0 > 0.0) {
+                    let xi = x / xref;
+                    let row: Vec<f64> = (0..GEAR_COEFFS * kk)
+                        .map(|c| weight * increment_basis(c / kk, xi) * bu[l][c % kk])
+                        .collect();
+                    rows.push(row);
+                    rhs.push(weight * f);
+                }
+            }
+            let increments = nnls(&rows, &rhs).x;
+            // a_jk = Σ_{i<=j} e_ik: non-negative, non-decreasing in j.
+            let mut a = vec![0.0; GEAR_COEFFS * kk];
+            for j in 0..GEAR_COEFFS {
+                for k in 0..kk {
+                    let below = if j == 0 { 0.0 } else { a[(j - 1) * kk + k] };
+                    a[j * kk + k] = below + increments[j * kk + k];
+                }
+            }
+            if branch == "load" {
+                fit.load_n = a;
+            } else {
+                fit.unload_n = a;
+            }
+        }
+        fit.residuals = fit.compute_residuals(loops);
+        Ok(fit)
+    }
+
+    /// `u = (V − V_min)/(V_max − V_min)` clamped to `[0, 1]` (0 with a single loop).
+    pub fn normalised_speed(&self, speed_m_s: f64) -> f64 {
+        let span = self.speed_max_m_s - self.speed_min_m_s;
+        if span > 0.0 {
+            ((speed_m_s - self.speed_min_m_s) / span).clamp(0.0, 1.0)
+        } else {
+            0.0
+        }
+    }
+
+    fn travel_ref(&self, u: f64) -> f64 {
+        bernstein(self.speed_degree, u)
+            .iter()
+            .zip(&self.travel_ref_m)
+            .map(|(b, x)| b * x)
+            .sum()
+    }
+
+    /// Bernstein coefficients in `ξ` of one branch at normalised speed `u`.
+    fn branch_at(&self, a: &[f64], u: f64) -> Vec<f64> {
+        let bu = bernstein(self.speed_degree, u);
+        let kk = self.speed_degree + 1;
+        (0..GEAR_COEFFS)
+            .map(|j| (0..kk).map(|k| a[j * kk + k] * bu[k]).sum())
+            .collect()
+    }
+
+    /// The tested travel `x_ref` at impact speed `speed_m_s` (m).
+    pub fn tested_travel_m(&self, speed_m_s: f64) -> f64 {
+        self.travel_ref(self.normalised_speed(speed_m_s))
+    }
+
+    /// The law of one case whose loop speed is `speed_m_s`.
+    pub fn law(
+        &self,
+        speed_m_s: f64,
+        solid_travel_m: Option<f64>,
+        solid_stiffness_n_per_m: f64,
+        switching_speed_m_s: f64,
+    ) -> GearLaw<f64> {
+        let u = self.normalised_speed(speed_m_s);
+        let to_array = |c: &[f64]| -> [f64; GEAR_COEFFS] {
+            let m = bernstein_to_monomial(c);
+            std::array::from_fn(|j| m[j])
+        };
+        let load = self.branch_at(&self.load_n, u);
+        let unload = self.branch_at(&self.unload_n, u);
+        let d = GEAR_DEGREE as f64;
+        GearLaw {
+            inv_travel_ref_per_m: 1.0 / self.travel_ref(u),
+            load_n: to_array(&load),
+            unload_n: to_array(&unload),
+            load_end_slope_n: d * (load[GEAR_DEGREE] - load[GEAR_DEGREE - 1]),
+            unload_end_slope_n: d * (unload[GEAR_DEGREE] - unload[GEAR_DEGREE - 1]),
+            solid_travel_m: solid_travel_m.unwrap_or(self.largest_travel_m),
+            solid_stiffness_n_per_m,
+            inv_switching_speed_s_per_m: 1.0 / switching_speed_m_s,
+        }
+    }
+
+    /// Compares the fitted law, as the step loop evaluates it, with every tabulated point.
+    fn compute_residuals(&self, loops: &GearLoops) -> Vec<BranchResidual> {
+        let mut out = Vec::new();
+        for lp in &loops.loops {
+            let law = self.law(lp.impact_speed_m_s, None, 1.0, 1e-3);
+            for (branch, points, closing) in [("load", &lp.load, 1.0), ("unload", &lp.unload, -1.0)]
+            {
+                let errors: Vec<f64> = points
+                    .iter()
+                    .map(|&(x, f)| gear_force(&law, x, closing) - f)
+                    .collect();
+                out.push(BranchResidual {
+                    impact_speed_m_s: lp.impact_speed_m_s,
+                    branch,
+                    points: points.len(),
+                    max_abs_n: errors.iter().fold(0.0, |m, e| m.max(e.abs())),
+                    rms_n: (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt(),
+                    loop_peak_force_n: lp.peak_force_n(),
+                });
+            }
+        }
+        out
+    }
+
+    /// The largest relative residual over all branches.
+    pub fn worst_relative_residual(&self) -> f64 {
+        self.residuals
+            .iter()
+            .map(BranchResidual::max_relative)
+            .fold(0.0, f64::max)
+    }
+}

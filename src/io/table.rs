@@ -1,0 +1,174 @@
+//! Column tables and their files: CSV or Parquet (arrow-rs), chosen by extension, always written
+//! atomically (a temporary file in the same folder, then a rename), so an interrupted run never
+//! leaves a truncated file under the final name.
+
+use crate::error::{Error, Result};
+use arrow::array::{ArrayRef, Float64Array, StringArray, UInt64Array};
+use arrow::datatypes::{DataType, Field, Schema};
+use arrow::record_batch::RecordBatch;
+use parquet::arrow::ArrowWriter;
+use parquet::basic::Compression;
+use parquet::file::properties::WriterProperties;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// One column of values.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Column {
+    F64(Vec<f64>),
+    U64(Vec<u64>),
+    Str(Vec<String>),
+}
+
+impl Column {
+    pub fn len(&self) -> usize {
+        match self {
+            Column::F64(v) => v.len(),
+            Column::U64(v) => v.len(),
+            Column::Str(v) => v.len(),
+        }
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    fn cell(&self, row: usize) -> String {
+        match self {
+            Column::F64(v) => format!("{}", v[row]),
+            Column::U64(v) => v[row].to_string(),
+            Column::Str(v) => csv_quote(&v[row]),
+        }
+    }
+}
+
+fn csv_quote(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// Named columns of equal length.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Table {
+    pub names: Vec<String>,
+    pub columns: Vec<Column>,
+}
+
+impl Table {
+    pub fn push(&mut self, name: impl Into<String>, column: Column) {
+        self.names.push(name.into());
+        self.columns.push(column);
+    }
+    pub fn rows(&self) -> usize {
+        self.columns.first().map_or(0, Column::len)
+    }
+    pub fn column(&self, name: &str) -> Option<&Column> {
+        self.names
+            .iter()
+            .position(|n| n == name)
+            .map(|i| &self.columns[i])
+    }
+}
+
+/// Writes `bytes` to `path` through a temporary file and a rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let io = |source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(io)?;
+    }
+    let tmp = temporary_name(path);
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.map_err(io)
+}
+
+fn temporary_name(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
+}
+
+/// CSV text of a table (header row, then one row per record).
+pub fn to_csv(t: &Table) -> String {
+    let mut s = t
+        .names
+        .iter()
+        .map(|n| csv_quote(n))
+        .collect::<Vec<_>>()
+        .join(",");
+    s.push('\n');
+    for r in 0..t.rows() {
+        let row: Vec<String> = t.columns.iter().map(|c| c.cell(r)).collect();
+        s.push_str(&row.join(","));
+        s.push('\n');
+    }
+    s
+}
+
+/// Parquet bytes of a table (one row group, Snappy-compressed).
+pub fn to_parquet(t: &Table) -> Result<Vec<u8>, parquet::errors::ParquetError> {
+    let fields: Vec<Field> = t
+        .names
+        .iter()
+        .zip(&t.columns)
+        .map(|(n, c)| {
+            let ty = match c {
+                Column::F64(_) => DataType::Float64,
+                Column::U64(_) => DataType::UInt64,
+                Column::Str(_) => DataType::Utf8,
+            };
+            Field::new(n, ty, false)
+        })
+        .collect();
+    let arrays: Vec<ArrayRef> = t
+        .columns
+        .iter()
+        .map(|c| -> ArrayRef {
+            match c {
+                Column::F64(v) => Arc::new(Float64Array::from(v.clone())),
+                Column::U64(v) => Arc::new(UInt64Array::from(v.clone())),
+                Column::Str(v) => Arc::new(StringArray::from(v.clone())),
+            }
+        })
+        .collect();
+    let schema = Arc::new(Schema::new(fields));
+    let batch = RecordBatch::try_new(schema.clone(), arrays)?;
+    let props = WriterProperties::builder()
+        .set_compression(Compression::SNAPPY)
+        .build();
+    let mut buf = Vec::new();
+    let mut w = ArrowWriter::try_new(&mut buf, schema, Some(props))?;
+    w.write(&batch)?;
+    w.close()?;
+    Ok(buf)
+}
+
+/// Writes a table as Parquet (`.parquet`) or CSV (anything else), atomically.
+pub fn write_table(path: &Path, t: &Table) -> Result<()> {
+    let is_parquet = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("parquet"));
+    let bytes = if is_parquet {
+        to_parquet(t).map_err(|e| Error::Output {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?
+    } else {
+        to_csv(t).into_bytes()
+    };
+    write_atomic(path, &bytes)
+}

@@ -1,0 +1,81 @@
+//! The time history of one case, recorded by an [`Observer`] at a fixed output interval:
+//! `t_s`, each body's `x_<body>_m`, `v_<body>_m_s`, `a_<body>_m_s2`, `gear_travel_m`,
+//! `gear_force_n`, and `contact_force_lading_<i>_n` (force on lading i from its support).
+
+use super::table::{Column, Table};
+use crate::kernel::Observer;
+use crate::model::system::{Coupler, Topology};
+use crate::study::Study;
+
+/// Collects every `every`-th step (and always the last one seen).
+pub struct TraceRecorder {
+    every: usize,
+    step_s: f64,
+    n_bodies: usize,
+    columns: Vec<Vec<f64>>,
+    /// The latest step seen and its row (reused, so recording allocates nothing per step).
+    last_step: Option<usize>,
+    row: Vec<f64>,
+}
+
+impl TraceRecorder {
+    /// Samples every `output_interval_s` (rounded to whole steps), capacity reserved up front.
+    pub fn new(topo: &Topology, step_s: f64, output_interval_s: f64, t_end_s: f64) -> Self {
+        let every = ((output_interval_s / step_s).round() as usize).max(1);
+        let rows = (t_end_s / (step_s * every as f64)) as usize + 2;
+        let n_cols = 1 + 3 * topo.n_bodies() + 2 + topo.n_ladings();
+        TraceRecorder {
+            every,
+            step_s,
+            n_bodies: topo.n_bodies(),
+            columns: (0..n_cols).map(|_| Vec::with_capacity(rows)).collect(),
+            last_step: None,
+            row: Vec::with_capacity(n_cols),
+        }
+    }
+
+    fn push_row(&mut self) {
+        for (col, v) in self.columns.iter_mut().zip(&self.row) {
+            col.push(*v);
+        }
+    }
+
+    /// The recorded history as a table.
+    pub fn into_table(mut self) -> Table {
+        if self.last_step.is_some_and(|step| step % self.every != 0) {
+            self.push_row();
+        }
+        let nb = self.n_bodies;
+        let mut names = vec!["t_s".to_string()];
+        for (stem, unit) in [("x", "m"), ("v", "m_s"), ("a", "m_s2")] {
+            names.extend((0..nb).map(|b| format!("{stem}_{}_{unit}", Study::body_column_name(b))));
+        }
+        names.push("gear_travel_m".into());
+        names.push("gear_force_n".into());
+        names.extend((0..nb - 2).map(|j| format!("contact_force_lading_{}_n", j + 1)));
+        let mut t = Table::default();
+        for (n, c) in names.into_iter().zip(self.columns) {
+            t.push(n, Column::F64(c));
+        }
+        t
+    }
+}
+
+impl Observer<f64> for TraceRecorder {
+    fn on_step(&mut self, step: usize, y: &[f64], dydt: &[f64], c: &Coupler<f64>, contact: &[f64]) {
+        let nb = self.n_bodies;
+        let r = &mut self.row;
+        r.clear();
+        r.push(step as f64 * self.step_s);
+        r.extend_from_slice(&y[..nb]);
+        r.extend_from_slice(&y[nb..2 * nb]);
+        r.extend_from_slice(&dydt[nb..2 * nb]);
+        r.push(c.travel_m);
+        r.push(c.force_n);
+        r.extend_from_slice(contact);
+        if step % self.every == 0 {
+            self.push_row();
+        }
+        self.last_step = Some(step);
+    }
+}

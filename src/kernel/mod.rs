@@ -1,0 +1,40 @@
+//! The integrator: fixed-step RK4 (seed eq. 4.5) advancing cases to rest.
+//!
+//! [`setup`] turns a study into what the loop reads; [`rk4`] is one step; [`case`] is the step
+//! loop with its stopping rule and trackers; [`outputs`] names what comes out. The kernel never
+//! does IO and never allocates inside its step loop.
+
+pub mod case;
+pub mod outputs;
+pub mod rk4;
+pub mod setup;
+
+pub use case::{run, Control, NoObserver, Observer, Track};
+pub use outputs::{CaseOutputs, Status};
+pub use rk4::Workspace;
+pub use setup::{setup, Setup};
+
+/// Runs one case on the scalar path, with an observer; returns its outputs and final state.
+pub fn simulate_with<O: Observer<f64>>(s: &Setup, observer: &mut O) -> (CaseOutputs, Vec<f64>) {
+    let mut y = s.y0.clone();
+    let mut ws = Workspace::new(&s.topology);
+    let mut track = Track::new(&s.topology, &s.params, &y);
+    run(
+        &s.topology,
+        &s.params,
+        &s.control,
+        &mut y,
+        &mut ws,
+        &mut track,
+        observer,
+    );
+    (
+        CaseOutputs::from_track(&s.topology, &track, &y, s.control.step_s),
+        y,
+    )
+}
+
+/// Runs one case on the scalar path.
+pub fn simulate(s: &Setup) -> CaseOutputs {
+    simulate_with(s, &mut NoObserver).0
+}

@@ -1,0 +1,97 @@
+//! One classic fixed-step fourth-order Runge–Kutta step (seed eq. 4.5) on the system of
+//! [`crate::model::system`], into preallocated stage buffers.
+//!
+//! In: the state `y`, the step `h` and a [`Workspace`]. Out: `y` advanced by `h` in the lanes
+//! whose mask is set (the others are left bit-for-bit as they were), and the coupler quantities at
+//! the start of the step (stage `K1`). The step allocates nothing.
+
+use crate::model::system::{derivatives, Coupler, Params, Topology};
+use crate::model::Lane;
+
+/// Stage buffers for [`rk4_step`], sized once for a topology.
+#[derive(Debug, Clone)]
+pub struct Workspace<L> {
+    pub k1: Vec<L>,
+    pub k2: Vec<L>,
+    pub k3: Vec<L>,
+    pub k4: Vec<L>,
+    pub stage: Vec<L>,
+    /// Contact forces of the `K1` evaluation, one per lading (N).
+    pub contact_force_n: Vec<L>,
+    /// Scratch contact forces of the later stages.
+    pub scratch_force_n: Vec<L>,
+}
+
+impl<L: Lane> Workspace<L> {
+    pub fn new(topo: &Topology) -> Self {
+        let n = topo.state_len();
+        let z = L::splat(0.0);
+        Workspace {
+            k1: vec![z; n],
+            k2: vec![z; n],
+            k3: vec![z; n],
+            k4: vec![z; n],
+            stage: vec![z; n],
+            contact_force_n: vec![z; topo.n_ladings()],
+            scratch_force_n: vec![z; topo.n_ladings()],
+        }
+    }
+}
+
+/// Evaluates `K1 = f(y)` into `ws.k1` (and the contact forces into `ws.contact_force_n`).
+#[inline(always)]
+pub fn first_stage<L: Lane>(
+    topo: &Topology,
+    p: &Params<L>,
+    y: &[L],
+    ws: &mut Workspace<L>,
+) -> Coupler<L> {
+    derivatives(topo, p, y, &mut ws.k1, &mut ws.contact_force_n)
+}
+
+/// Completes the RK4 step whose `K1` is already in `ws.k1`:
+/// `y ← y + h/6 (K1 + 2K2 + 2K3 + K4)` in the lanes where `active` is set.
+#[inline(always)]
+pub fn finish_step<L: Lane>(
+    topo: &Topology,
+    p: &Params<L>,
+    h_s: L,
+    active: L::Mask,
+    y: &mut [L],
+    ws: &mut Workspace<L>,
+) {
+    let half_h = h_s * L::splat(0.5);
+    let sixth_h = h_s / L::splat(6.0);
+    let two = L::splat(2.0);
+    for ((s, &yi), &k) in ws.stage.iter_mut().zip(y.iter()).zip(&ws.k1) {
+        *s = yi + half_h * k;
+    }
+    derivatives(topo, p, &ws.stage, &mut ws.k2, &mut ws.scratch_force_n);
+    for ((s, &yi), &k) in ws.stage.iter_mut().zip(y.iter()).zip(&ws.k2) {
+        *s = yi + half_h * k;
+    }
+    derivatives(topo, p, &ws.stage, &mut ws.k3, &mut ws.scratch_force_n);
+    for ((s, &yi), &k) in ws.stage.iter_mut().zip(y.iter()).zip(&ws.k3) {
+        *s = yi + h_s * k;
+    }
+    derivatives(topo, p, &ws.stage, &mut ws.k4, &mut ws.scratch_force_n);
+    for (i, yi) in y.iter_mut().enumerate() {
+        let incr = ws.k1[i] + two * ws.k2[i] + two * ws.k3[i] + ws.k4[i];
+        *yi = L::select(active, *yi + sixth_h * incr, *yi);
+    }
+}
+
+/// One full RK4 step (seed eq. 4.5) in the active lanes; returns the coupler at the step's start.
+#[inline(always)]
+pub fn rk4_step<L: Lane>(
+    topo: &Topology,
+    p: &Params<L>,
+    h_s: L,
+    active: L::Mask,
+    y: &mut [L],
+    ws: &mut Workspace<L>,
+) -> Coupler<L> {
+    let c = first_stage(topo, p, y, ws);
+    finish_step(topo, p, h_s, active, y, ws);
+    c
+}

@@ -1,0 +1,74 @@
+//! Draft-gear force: the hysteretic law of seed eq. 3.2 with the travel of eq. 4.2.
+//!
+//! In: the travel of one gear (two equal gears in series, `Δx = (x_L − x_c)/2`, seed eq. 4.2) and
+//! the closing speed of the cars (`Δv = ẋ_L − ẋ_c`, eq. 4.3). Out: the force in the coupler line.
+//! The law of one case is a [`GearLaw`]: two polynomials in normalised travel `ξ = Δx / x_ref`
+//! (loading and unloading branch, already collapsed from the speed-dependent fit in
+//! [`crate::fit`] at the case's impact speed), evaluated in Horner form with no table search.
+//!
+//! Piecewise behaviour, all written as branch-free selects:
+//! - `Δx <= 0`: gap open, no force;
+//! - `0 < ξ <= 1`: the fitted branch polynomial, inside the tested loop;
+//! - `ξ > 1` (beyond this speed's tested travel `x_ref`): the branch continues linearly with its
+//!   end slope, so force and its slope are continuous;
+//! - `Δx > solid_travel`: the gear is solid, `solid_stiffness · (Δx − solid_travel)` is added;
+//! - branch choice (seed eq. 3.2, loading for `Δv > 0`, unloading for `Δv < 0`) is regularised
+//!   like the friction of seed eq. 4.4: for `|Δv| <= v_g` the force blends linearly from the
+//!   unloading to the loading branch, `F = F_u + (F_l − F_u)(1 + Δv/v_g)/2`, which removes the
+//!   chattering of a sign switch at the turning point; for `|Δv| > v_g` it is eq. 3.2 exactly.
+
+use super::lane::Lane;
+
+/// Degree of the branch polynomials in normalised travel.
+pub const GEAR_DEGREE: usize = 8;
+/// Number of coefficients of a branch polynomial.
+pub const GEAR_COEFFS: usize = GEAR_DEGREE + 1;
+
+/// The draft-gear law of one case (or one lane per case).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GearLaw<L> {
+    /// `1 / x_ref`, the reciprocal of the tested travel at this speed (1/m).
+    pub inv_travel_ref_per_m: L,
+    /// Loading branch: monomial coefficients in `ξ`, ascending powers (N).
+    pub load_n: [L; GEAR_COEFFS],
+    /// Unloading branch: monomial coefficients in `ξ`, ascending powers (N).
+    pub unload_n: [L; GEAR_COEFFS],
+    /// `dF/dξ` of the loading branch at `ξ = 1` (N).
+    pub load_end_slope_n: L,
+    /// `dF/dξ` of the unloading branch at `ξ = 1` (N).
+    pub unload_end_slope_n: L,
+    /// Travel of one gear at which it goes solid (m).
+    pub solid_travel_m: L,
+    /// Stiffness added past `solid_travel_m` (N/m).
+    pub solid_stiffness_n_per_m: L,
+    /// `1 / v_g`, the branch switching speed's reciprocal (s/m).
+    pub inv_switching_speed_s_per_m: L,
+}
+
+/// `Σ c_j ξ^j` by Horner's rule.
+#[inline(always)]
+pub fn horner<L: Lane>(coeffs: &[L; GEAR_COEFFS], xi: L) -> L {
+    let mut acc = coeffs[GEAR_DEGREE];
+    for j in (0..GEAR_DEGREE).rev() {
+        acc = acc * xi + coeffs[j];
+    }
+    acc
+}
+
+/// Coupler force (N, compressive positive) for one gear's travel and the cars' closing speed.
+#[inline(always)]
+pub fn gear_force<L: Lane>(law: &GearLaw<L>, travel_m: L, closing_speed_m_s: L) -> L {
+    let zero = L::splat(0.0);
+    let one = L::splat(1.0);
+    let half = L::splat(0.5);
+    let xi = travel_m * law.inv_travel_ref_per_m;
+    let xi_in = xi.clamp(zero, one);
+    let beyond = xi - xi_in;
+    let load = horner(&law.load_n, xi_in) + law.load_end_slope_n * beyond;
+    let unload = horner(&law.unload_n, xi_in) + law.unload_end_slope_n * beyond;
+    let s = (closing_speed_m_s * law.inv_switching_speed_s_per_m).clamp(-one, one);
+    let w = half + half * s;
+    let solid = law.solid_stiffness_n_per_m * (travel_m - law.solid_travel_m).max(zero);
+    let force = unload + (load - unload) * w + solid;
+    L::select(travel_m.gt(zero), force, zero)
+}

@@ -1,0 +1,348 @@
+//! From TOML text (plus `--set` overrides) to a validated [`Study`].
+
+use super::curves::{read_curves, KMH};
+use super::reader::{any_finite, non_negative, positive, Reader};
+use super::{Car, DraftGear, Lading, Link, Solver, Study};
+use crate::error::InputError;
+use std::collections::BTreeSet;
+use std::path::Path;
+use toml::{Table, Value};
+
+/// Defaults of the `[solver]` and `[draft_gear]` tables.
+pub mod defaults {
+    pub const STEP_S: f64 = 1e-5;
+    pub const FRICTION_SWITCHING_SPEED_M_S: f64 = 1e-3;
+    pub const GEAR_SWITCHING_SPEED_M_S: f64 = 1e-3;
+    pub const T_END_S: f64 = 2.0;
+    pub const SETTLE_TIME_S: f64 = 0.01;
+    pub const ENERGY_TOLERANCE: f64 = 1e-3;
+    pub const GRAVITY_M_S2: f64 = 9.81;
+    pub const OUTPUT_INTERVAL_S: f64 = 1e-3;
+    /// About ten times the steepest slope of the MT-2 loops (≈ 92 kN/mm near 76 mm at 8 km/h).
+    pub const SOLID_STIFFNESS_N_PER_M: f64 = 1e9;
+}
+
+/// Reads `path`, applies `overrides` (`NAME=VALUE`, in order) and validates.
+pub fn load_study(path: &Path, overrides: &[String]) -> Result<Study, InputError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| InputError::Unreadable {
+        file: file.clone(),
+        reason: e.to_string(),
+    })?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    parse_study(&text, &file, dir, overrides)
+}
+
+/// Parses study text; `file` names it in errors, `dir` resolves the curve file.
+pub fn parse_study(
+    text: &str,
+    file: &str,
+    dir: &Path,
+    overrides: &[String],
+) -> Result<Study, InputError> {
+    let mut table: Table = text
+        .parse()
+        .map_err(|e: toml::de::Error| InputError::Syntax {
+            file: file.to_string(),
+            reason: one_line_toml_error(text, &e),
+        })?;
+    let mut overridden = BTreeSet::new();
+    for arg in overrides {
+        overridden.insert(apply_override(&mut table, arg)?);
+    }
+    let root = Reader::new(file, "", &table, &overridden);
+    let study = read_root(&root, dir)?;
+    Ok(study)
+}
+
+fn one_line_toml_error(text: &str, e: &toml::de::Error) -> String {
+    let message = e
+        .message()
+        .lines()
+        .next()
+        .unwrap_or("invalid TOML")
+        .to_string();
+    match e.span() {
+        Some(span) => {
+            let before = &text[..span.start.min(text.len())];
+            let line = before.matches('\n').count() + 1;
+            let col = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+            format!("line {line}, column {col}: {message}")
+        }
+        None => message,
+    }
+}
+
+/// Applies `NAME=VALUE` to the raw table; returns NAME. VALUE is read as a TOML value (a number,
+/// a quoted string, an inline table); anything that is not valid TOML is taken as a bare string.
+pub fn apply_override(table: &mut Table, arg: &str) -> Result<String, InputError> {
+    let bad = |reason: String| InputError::BadOverride {
+        arg: arg.to_string(),
+        reason,
+    };
+    let (name, raw) = arg
+        .split_once('=')
+        .ok_or_else(|| bad("expected NAME=VALUE".into()))?;
+    let name = name.trim();
+    let raw = raw.trim();
+    if name.is_empty() || name.split('.').any(str::is_empty) {
+        return Err(bad(
+            "the name must be a dotted key like striking_car.speed_kmh".into(),
+        ));
+    }
+    let value = match format!("v = {raw}").parse::<Table>() {
+        Ok(mut t) => t.remove("v").expect("parsed v"),
+        Err(_) => Value::String(raw.to_string()),
+    };
+    let parts: Vec<&str> = name.split('.').collect();
+    let mut current = &mut *table;
+    for (depth, part) in parts[..parts.len() - 1].iter().enumerate() {
+        let here = parts[..=depth].join(".");
+        // Only the top-level sections may be created by an override; a lading or a link named
+        // in NAME must exist in the file.
+        let creatable =
+            depth == 0 && ["striking_car", "struck_car", "draft_gear", "solver"].contains(part);
+        if !current.contains_key(*part) {
+            if !creatable {
+                return Err(bad(format!("the study has no table `{here}`")));
+            }
+            current.insert(part.to_string(), Value::Table(Table::new()));
+        }
+        current = match current.get_mut(*part) {
+            Some(Value::Table(t)) => t,
+            _ => return Err(bad(format!("`{here}` is not a table"))),
+        };
+    }
+    current.insert(parts[parts.len() - 1].to_string(), value);
+    Ok(name.to_string())
+}
+
+fn read_root(root: &Reader, dir: &Path) -> Result<Study, InputError> {
+    const KNOWN: [&str; 7] = [
+        "title",
+        "striking_car",
+        "struck_car",
+        "lading",
+        "link",
+        "draft_gear",
+        "solver",
+    ];
+    let title = root.string("title")?.unwrap_or("").to_string();
+    let striking = root
+        .table("striking_car")?
+        .ok_or_else(|| root.missing("striking_car"))?;
+    let striking_car = Car {
+        mass_kg: striking.checked("mass_t", None, positive)? * 1e3,
+        speed_m_s: striking.checked("speed_kmh", None, non_negative)? * KMH,
+    };
+    striking.finish(&["mass_t", "speed_kmh"])?;
+    let struck = root
+        .table("struck_car")?
+        .ok_or_else(|| root.missing("struck_car"))?;
+    let struck_car = Car {
+        mass_kg: struck.checked("mass_t", None, positive)? * 1e3,
+        speed_m_s: struck.checked("speed_kmh", Some(0.0), any_finite)? * KMH,
+    };
+    struck.finish(&["mass_t", "speed_kmh"])?;
+
+    let ladings = match root.table("lading")? {
+        Some(t) => read_ladings(&t)?,
+        None => Vec::new(),
+    };
+    let links = match root.table("link")? {
+        Some(t) => read_links(&t, &ladings)?,
+        None => Vec::new(),
+    };
+
+    let solver = match root.table("solver")? {
+        Some(t) => read_solver(&t)?,
+        None => read_solver(&Reader::new(
+            root.file,
+            "solver",
+            &Table::new(),
+            &BTreeSet::new(),
+        ))?,
+    };
+    let gear = root
+        .table("draft_gear")?
+        .ok_or_else(|| root.missing("draft_gear"))?;
+    let draft_gear = read_gear(&gear, dir)?;
+    root.finish(&KNOWN)?;
+    Ok(Study {
+        file: root.file.to_string(),
+        title,
+        striking_car,
+        struck_car,
+        ladings,
+        links,
+        draft_gear,
+        solver,
+    })
+}
+
+/// Resolves a body name to its index: `struck_car` = 1, lading `j` = 2 + j.
+fn body_index(name: &str, lading_names: &[&str]) -> Option<usize> {
+    if name == "struck_car" {
+        return Some(1);
+    }
+    lading_names.iter().position(|n| *n == name).map(|j| 2 + j)
+}
+
+fn read_ladings(t: &Reader) -> Result<Vec<Lading>, InputError> {
+    const KNOWN: [&str; 5] = ["mass_t", "on", "mu", "k_n_per_m", "c_n_s_per_m"];
+    let names: Vec<&str> = t.entries().map(|(k, _)| k.as_str()).collect();
+    let mut ladings = Vec::new();
+    for (name, value) in t.entries() {
+        let l = t
+            .table(name)?
+            .ok_or_else(|| t.bad(name, value, "must be a table"))?;
+        let on = l.required_string("on")?;
+        let support = body_index(on, &names).ok_or_else(|| {
+            l.bad(
+                "on",
+                &Value::String(on.into()),
+                "must be `struck_car` or the name of another lading",
+            )
+        })?;
+        if support == 2 + ladings.len() {
+            return Err(l.bad(
+                "on",
+                &Value::String(on.into()),
+                "a lading cannot stand on itself",
+            ));
+        }
+        ladings.push(Lading {
+            name: name.clone(),
+            mass_kg: l.checked("mass_t", None, positive)? * 1e3,
+            support,
+            mu: l.checked("mu", Some(0.0), non_negative)?,
+            k_n_per_m: l.checked("k_n_per_m", Some(0.0), non_negative)?,
+            c_n_s_per_m: l.checked("c_n_s_per_m", Some(0.0), non_negative)?,
+        });
+        l.finish(&KNOWN)?;
+    }
+    // Every chain of supports must reach the struck car.
+    for lading in &ladings {
+        let mut s = lading.support;
+        let mut hops = 0;
+        while s >= 2 {
+            s = ladings[s - 2].support;
+            hops += 1;
+            if hops > ladings.len() {
+                let l = t.table(&lading.name)?.expect("read above");
+                let on = Value::String(l.required_string("on")?.to_string());
+                return Err(l.bad("on", &on, "the ladings stand on each other in a circle"));
+            }
+        }
+    }
+    Ok(ladings)
+}
+
+fn read_links(t: &Reader, ladings: &[Lading]) -> Result<Vec<Link>, InputError> {
+    const KNOWN: [&str; 3] = ["between", "k_n_per_m", "c_n_s_per_m"];
+    let names: Vec<&str> = ladings.iter().map(|l| l.name.as_str()).collect();
+    let mut links = Vec::new();
+    for (name, value) in t.entries() {
+        let l = t
+            .table(name)?
+            .ok_or_else(|| t.bad(name, value, "must be a table"))?;
+        let between = l.array("between")?.ok_or_else(|| l.missing("between"))?;
+        let bad_between = || {
+            l.bad(
+                "between",
+                &Value::Array(between.clone()),
+                "must name two different bodies (struck_car or ladings)",
+            )
+        };
+        let ends: Vec<usize> = between
+            .iter()
+            .map(|v| v.as_str().and_then(|s| body_index(s, &names)))
+            .collect::<Option<Vec<_>>>()
+            .ok_or_else(bad_between)?;
+        if ends.len() != 2 || ends[0] == ends[1] {
+            return Err(bad_between());
+        }
+        links.push(Link {
+            name: name.clone(),
+            a: ends[0],
+            b: ends[1],
+            k_n_per_m: l.checked("k_n_per_m", Some(0.0), non_negative)?,
+            c_n_s_per_m: l.checked("c_n_s_per_m", Some(0.0), non_negative)?,
+        });
+        l.finish(&KNOWN)?;
+    }
+    Ok(links)
+}
+
+fn read_solver(t: &Reader) -> Result<Solver, InputError> {
+    use defaults::*;
+    const KNOWN: [&str; 7] = [
+        "step_s",
+        "friction_switching_speed_m_s",
+        "t_end_s",
+        "settle_time_s",
+        "energy_tolerance",
+        "gravity_m_s2",
+        "output_interval_s",
+    ];
+    let s = Solver {
+        step_s: t.checked("step_s", Some(STEP_S), positive)?,
+        friction_switching_speed_m_s: t.checked(
+            "friction_switching_speed_m_s",
+            Some(FRICTION_SWITCHING_SPEED_M_S),
+            positive,
+        )?,
+        t_end_s: t.checked("t_end_s", Some(T_END_S), positive)?,
+        settle_time_s: t.checked("settle_time_s", Some(SETTLE_TIME_S), non_negative)?,
+        energy_tolerance: t.checked("energy_tolerance", Some(ENERGY_TOLERANCE), positive)?,
+        gravity_m_s2: t.checked("gravity_m_s2", Some(GRAVITY_M_S2), positive)?,
+        output_interval_s: t.checked("output_interval_s", Some(OUTPUT_INTERVAL_S), positive)?,
+    };
+    t.finish(&KNOWN)?;
+    if s.step_s > s.t_end_s {
+        let v = Value::Float(s.step_s);
+        return Err(t.bad("step_s", &v, "must not exceed solver.t_end_s"));
+    }
+    Ok(s)
+}
+
+fn read_gear(t: &Reader, dir: &Path) -> Result<DraftGear, InputError> {
+    use defaults::*;
+    const KNOWN: [&str; 5] = [
+        "curves",
+        "loop_speed_kmh",
+        "solid_travel_mm",
+        "solid_stiffness_n_per_m",
+        "switching_speed_m_s",
+    ];
+    let curves = t.required_string("curves")?;
+    let curves_path = dir.join(curves);
+    if !curves_path.is_file() {
+        return Err(t.bad(
+            "curves",
+            &Value::String(curves.into()),
+            &format!("no such file: {}", curves_path.display()),
+        ));
+    }
+    let loops = read_curves(&curves_path)?;
+    let g = DraftGear {
+        curves_path,
+        loops,
+        loop_speed_m_s: t.checked_opt("loop_speed_kmh", positive)?.map(|v| v * KMH),
+        solid_travel_m: t
+            .checked_opt("solid_travel_mm", positive)?
+            .map(|v| v * 1e-3),
+        solid_stiffness_n_per_m: t.checked(
+            "solid_stiffness_n_per_m",
+            Some(SOLID_STIFFNESS_N_PER_M),
+            positive,
+        )?,
+        switching_speed_m_s: t.checked(
+            "switching_speed_m_s",
+            Some(GEAR_SWITCHING_SPEED_M_S),
+            positive,
+        )?,
+    };
+    t.finish(&KNOWN)?;
+    Ok(g)
+}

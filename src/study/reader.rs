@@ -1,0 +1,194 @@
+//! A checked view of one TOML table: typed getters that name the dotted key and its value in every
+//! error, and a final check that no key was left unread (unknown keys are errors).
+
+use crate::error::InputError;
+use std::cell::RefCell;
+use std::collections::BTreeSet;
+use toml::{Table, Value};
+
+/// One table of a study file, at dotted path `prefix`.
+pub struct Reader<'a> {
+    pub file: &'a str,
+    prefix: String,
+    table: &'a Table,
+    used: RefCell<BTreeSet<String>>,
+    overridden: &'a BTreeSet<String>,
+}
+
+impl<'a> Reader<'a> {
+    pub fn new(
+        file: &'a str,
+        prefix: &str,
+        table: &'a Table,
+        overridden: &'a BTreeSet<String>,
+    ) -> Self {
+        Reader {
+            file,
+            prefix: prefix.to_string(),
+            table,
+            used: RefCell::default(),
+            overridden,
+        }
+    }
+
+    /// The dotted name of `key` in this table.
+    pub fn path(&self, key: &str) -> String {
+        if self.prefix.is_empty() {
+            key.to_string()
+        } else {
+            format!("{}.{key}", self.prefix)
+        }
+    }
+
+    /// Where a key's value came from: the file, or `--set` when overridden.
+    fn source(&self, key: &str) -> String {
+        if self.overridden.contains(&self.path(key)) {
+            format!("{} (--set)", self.file)
+        } else {
+            self.file.to_string()
+        }
+    }
+
+    pub fn bad(&self, key: &str, value: &Value, reason: &str) -> InputError {
+        InputError::BadValue {
+            file: self.source(key),
+            key: self.path(key),
+            value: value.to_string(),
+            reason: reason.to_string(),
+        }
+    }
+
+    pub fn missing(&self, key: &str) -> InputError {
+        InputError::Missing {
+            file: self.file.to_string(),
+            key: self.path(key),
+        }
+    }
+
+    fn get(&self, key: &str) -> Option<&'a Value> {
+        self.used.borrow_mut().insert(key.to_string());
+        self.table.get(key)
+    }
+
+    /// An optional finite number (integer or float).
+    pub fn number(&self, key: &str) -> Result<Option<f64>, InputError> {
+        match self.get(key) {
+            None => Ok(None),
+            Some(Value::Integer(i)) => Ok(Some(*i as f64)),
+            Some(v @ Value::Float(x)) => {
+                if x.is_finite() {
+                    Ok(Some(*x))
+                } else {
+                    Err(self.bad(key, v, "must be a finite number"))
+                }
+            }
+            Some(v) => Err(self.bad(key, v, "must be a number")),
+        }
+    }
+
+    /// A number checked by `check` (which returns the reason it fails).
+    pub fn checked(
+        &self,
+        key: &str,
+        default: Option<f64>,
+        check: fn(f64) -> Option<&'static str>,
+    ) -> Result<f64, InputError> {
+        let value = match (self.number(key)?, default) {
+            (Some(v), _) => v,
+            (None, Some(d)) => return Ok(d),
+            (None, None) => return Err(self.missing(key)),
+        };
+        match check(value) {
+            None => Ok(value),
+            Some(reason) => Err(self.bad(key, self.table.get(key).expect("read above"), reason)),
+        }
+    }
+
+    /// An optional number checked by `check`.
+    pub fn checked_opt(
+        &self,
+        key: &str,
+        check: fn(f64) -> Option<&'static str>,
+    ) -> Result<Option<f64>, InputError> {
+        if self.table.contains_key(key) {
+            self.checked(key, None, check).map(Some)
+        } else {
+            self.used.borrow_mut().insert(key.to_string());
+            Ok(None)
+        }
+    }
+
+    pub fn string(&self, key: &str) -> Result<Option<&'a str>, InputError> {
+        match self.get(key) {
+            None => Ok(None),
+            Some(Value::String(s)) => Ok(Some(s.as_str())),
+            Some(v) => Err(self.bad(key, v, "must be a string")),
+        }
+    }
+
+    pub fn required_string(&self, key: &str) -> Result<&'a str, InputError> {
+        self.string(key)?.ok_or_else(|| self.missing(key))
+    }
+
+    pub fn array(&self, key: &str) -> Result<Option<&'a Vec<Value>>, InputError> {
+        match self.get(key) {
+            None => Ok(None),
+            Some(Value::Array(a)) => Ok(Some(a)),
+            Some(v) => Err(self.bad(key, v, "must be an array")),
+        }
+    }
+
+    /// A sub-table, read with the same file and overrides.
+    pub fn table(&self, key: &str) -> Result<Option<Reader<'a>>, InputError> {
+        match self.get(key) {
+            None => Ok(None),
+            Some(Value::Table(t)) => Ok(Some(Reader::new(
+                self.file,
+                &self.path(key),
+                t,
+                self.overridden,
+            ))),
+            Some(v) => Err(self.bad(key, v, "must be a table")),
+        }
+    }
+
+    /// The entries of this table in file order.
+    pub fn entries(&self) -> impl Iterator<Item = (&'a String, &'a Value)> {
+        self.table.iter()
+    }
+
+    /// Fails on the first key that no getter asked for.
+    pub fn finish(&self, known: &[&str]) -> Result<(), InputError> {
+        let used = self.used.borrow();
+        match self.table.keys().find(|k| !used.contains(k.as_str())) {
+            None => Ok(()),
+            Some(k) => {
+                let hint = if known.is_empty() {
+                    String::new()
+                } else {
+                    format!(" (known keys here: {})", known.join(", "))
+                };
+                Err(InputError::Unknown {
+                    file: self.file.to_string(),
+                    key: self.path(k),
+                    hint,
+                })
+            }
+        }
+    }
+}
+
+/// `> 0`
+pub fn positive(v: f64) -> Option<&'static str> {
+    (v <= 0.0).then_some("must be > 0")
+}
+
+/// `>= 0`
+pub fn non_negative(v: f64) -> Option<&'static str> {
+    (v < 0.0).then_some("must be >= 0")
+}
+
+/// any finite value
+pub fn any_finite(_: f64) -> Option<&'static str> {
+    None
+}
