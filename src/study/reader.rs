@@ -169,7 +169,7 @@ impl<'a> Reader<'a> {
                     format!(" (known keys here: {})", known.join(", "))
                 };
                 Err(InputError::Unknown {
-                    file: self.file.to_string(),
+                    file: self.source(k),
                     key: self.path(k),
                     hint,
                 })

@@ -1,0 +1,76 @@
+//! Test problems with known answers, shared by the integration tests.
+
+#![allow(dead_code)]
+
+use railimpact::kernel::{run, CaseOutputs, Control, NoObserver, Track, Workspace};
+use railimpact::model::gear::{GearLaw, GEAR_COEFFS};
+use railimpact::model::system::{Params, Topology};
+
+/// A "gear" that is a linear spring of stiffness `k_gear` per gear in both directions (so the
+/// cars see `k_gear / 2`: two gears in series, travel = half the closing), no solid stop.
+pub fn linear_gear(k_gear_n_per_m: f64) -> GearLaw<f64> {
+    let x_ref = 1.0;
+    let mut c = [0.0; GEAR_COEFFS];
+    c[1] = k_gear_n_per_m * x_ref;
+    GearLaw {
+        inv_travel_ref_per_m: 1.0 / x_ref,
+        load_n: c,
+        unload_n: c,
+        load_end_slope_n: k_gear_n_per_m * x_ref,
+        unload_end_slope_n: k_gear_n_per_m * x_ref,
+        solid_travel_m: 1e9,
+        solid_stiffness_n_per_m: 0.0,
+        inv_switching_speed_s_per_m: 1e3,
+    }
+}
+
+/// A gear pushing with a constant force whenever the gap is closed.
+pub fn constant_gear(force_n: f64) -> GearLaw<f64> {
+    let mut c = [0.0; GEAR_COEFFS];
+    c[0] = force_n;
+    GearLaw {
+        inv_travel_ref_per_m: 1.0,
+        load_n: c,
+        unload_n: c,
+        load_end_slope_n: 0.0,
+        unload_end_slope_n: 0.0,
+        solid_travel_m: 1e9,
+        solid_stiffness_n_per_m: 0.0,
+        inv_switching_speed_s_per_m: 1e3,
+    }
+}
+
+/// Parameters for bodies of masses `mass_kg` (striking car, struck car, ladings…).
+pub fn params(mass_kg: &[f64], gear: GearLaw<f64>) -> Params<f64> {
+    let n = mass_kg.len() - 2;
+    Params {
+        mass_kg: mass_kg.to_vec(),
+        inv_mass_per_kg: mass_kg.iter().map(|m| 1.0 / m).collect(),
+        friction_capacity_n: vec![0.0; n],
+        contact_k_n_per_m: vec![0.0; n],
+        contact_c_n_s_per_m: vec![0.0; n],
+        link_k_n_per_m: vec![],
+        link_c_n_s_per_m: vec![],
+        inv_v0_s_per_m: 1e3,
+        gear,
+    }
+}
+
+pub fn control(step_s: f64, t_end_s: f64) -> Control<f64> {
+    Control {
+        step_s,
+        max_steps: (t_end_s / step_s - 1e-9).ceil(),
+        rest_speed_m_s: 1e-3,
+        settle_steps: 1000.0,
+        energy_tolerance: 1e-3,
+    }
+}
+
+/// Runs the scalar kernel from `y0`; returns outputs and final state.
+pub fn run_case(topo: &Topology, p: &Params<f64>, ctl: &Control<f64>, y0: &[f64]) -> (CaseOutputs, Vec<f64>) {
+    let mut y = y0.to_vec();
+    let mut ws = Workspace::new(topo);
+    let mut track = Track::new(topo, p, &y);
+    run(topo, p, ctl, &mut y, &mut ws, &mut track, &mut NoObserver);
+    (CaseOutputs::from_track(topo, &track, &y, ctl.step_s), y)
+}

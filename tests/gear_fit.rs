@@ -1,0 +1,129 @@
+//! The fitted draft-gear interpolant against its tabulated loops: the 2 % bound, monotonicity in
+//! travel at every speed, continuity past the tested travel, and behaviour outside the tested
+//! speeds. Run on the shipped MT-2 reconstruction and on a synthetic family of a different shape.
+
+use railimpact::fit::GearFit;
+use railimpact::model::gear::gear_force;
+use railimpact::study::curves::{parse_curves, read_curves, KMH};
+use railimpact::study::GearLoops;
+use std::path::Path;
+
+fn mt2() -> GearLoops {
+    read_curves(&Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/data/mt2_draft_gear.csv")).expect("curves")
+}
+
+/// Loops of another shape: preload 50 kN, loading `F = 50 + 900 ξ^1.5 + 200 ξ^6` kN scaled with
+/// speed, unloading `0.25 F_m ξ^3`, at 4, 5.5, 7 and 9 km/h.
+fn synthetic() -> GearLoops {
+    let mut csv = String::from("impact_speed_kmh,branch,travel_mm,force_kn\n");
+    for (v, xm, scale) in [(4.0, 25.0, 0.8), (5.5, 40.0, 1.0), (7.0, 55.0, 1.25), (9.0, 80.0, 1.7)] {
+        let fm: f64 = scale * 1150.0;
+        for i in 0..=15 {
+            let xi = i as f64 / 15.0;
+            let f = if i == 0 { 0.0 } else { scale * (50.0 + 900.0 * xi.powf(1.5) + 200.0 * xi.powi(6)) };
+            csv.push_str(&format!("{v},load,{},{f}\n", xi * xm));
+        }
+        for i in 0..=15 {
+            let xi = i as f64 / 15.0;
+            csv.push_str(&format!("{v},unload,{},{}\n", xi * xm, 0.25 * fm * xi.powi(3)));
+        }
+    }
+    parse_curves(&csv, "synthetic.csv").expect("synthetic curves")
+}
+
+fn check_reproduces_table(loops: &GearLoops) {
+    let fit = GearFit::fit(loops, "test").expect("fit");
+    assert_eq!(fit.residuals.len(), 2 * loops.loops.len());
+    for r in &fit.residuals {
+        assert!(r.max_relative() < 0.02, "{} km/h {}: {:.3} % of peak", r.impact_speed_m_s / KMH, r.branch, 100.0 * r.max_relative());
+    }
+    // Independently of the fit's own report: evaluate the law at each tabulated point.
+    for lp in &loops.loops {
+        let law = fit.law(lp.impact_speed_m_s, None, 1e9, 1e-3);
+        for (pts, closing) in [(&lp.load, 1.0), (&lp.unload, -1.0)] {
+            for &(x, f) in pts.iter() {
+                let err = (gear_force(&law, x, closing) - f).abs();
+                assert!(err <= 0.02 * lp.peak_force_n(), "{} km/h, {} mm: error {err} N", lp.impact_speed_m_s / KMH, x * 1e3);
+            }
+        }
+    }
+}
+
+#[test]
+fn fit_reproduces_every_tabulated_point_within_two_percent_of_peak() {
+    check_reproduces_table(&mt2());
+    check_reproduces_table(&synthetic());
+}
+
+fn check_monotone(loops: &GearLoops) {
+    let fit = GearFit::fit(loops, "test").expect("fit");
+    let (v0, v1) = (fit.speed_min_m_s, fit.speed_max_m_s);
+    for s in 0..=40 {
+        // From below the slowest to above the fastest tested speed.
+        let v = v0 - 0.2 * (v1 - v0) + 1.4 * (v1 - v0) * s as f64 / 40.0;
+        let law = fit.law(v, None, 1e9, 1e-3);
+        let x_max = 1.2 * fit.largest_travel_m;
+        let peak = loops.loops.iter().map(|l| l.peak_force_n()).fold(0.0, f64::max);
+        for closing in [1.0, -1.0] {
+            let mut last = 0.0;
+            for i in 1..=2000 {
+                let f = gear_force(&law, x_max * i as f64 / 2000.0, closing);
+                assert!(f >= last - 1e-9 * peak, "{} km/h, closing {closing}: {f} after {last} at step {i}", v / KMH);
+                last = f;
+            }
+        }
+    }
+}
+
+#[test]
+fn fitted_force_is_non_decreasing_in_travel_at_every_speed() {
+    check_monotone(&mt2());
+    check_monotone(&synthetic());
+}
+
+#[test]
+fn outside_the_tested_speeds_the_nearest_loop_is_used() {
+    let fit = GearFit::fit(&mt2(), "test").expect("fit");
+    let law = |kmh: f64| fit.law(kmh * KMH, None, 1e9, 1e-3);
+    assert_eq!(law(3.0), law(5.0));
+    assert_eq!(law(4.99), law(5.0));
+    assert_eq!(law(9.5), law(8.0));
+    // Inside, the law does change with speed, continuously.
+    assert_ne!(law(6.5), law(6.0));
+    let (a, b) = (gear_force(&law(6.5), 0.04, 1.0), gear_force(&law(6.5 + 1e-6), 0.04, 1.0));
+    assert!((a - b).abs() < 1e-3 * a);
+}
+
+#[test]
+fn past_the_tested_travel_force_is_continuous_then_the_gear_goes_solid() {
+    let loops = mt2();
+    let fit = GearFit::fit(&loops, "test").expect("fit");
+    let v = 5.0 * KMH;
+    let law = fit.law(v, None, 1e9, 1e-3);
+    let x_ref = fit.tested_travel_m(v);
+    assert!((x_ref - 0.032).abs() < 1e-9, "5 km/h loop tested to 32 mm: {x_ref}");
+    let (below, above) = (gear_force(&law, x_ref - 1e-9, 1.0), gear_force(&law, x_ref + 1e-9, 1.0));
+    assert!((above - below).abs() < 1.0, "jump at the tested travel: {below} -> {above}");
+    // Between the tested travel and the solid travel the slope is the loop's end slope …
+    let slope = |x: f64| (gear_force(&law, x + 1e-6, 1.0) - gear_force(&law, x - 1e-6, 1.0)) / 2e-6;
+    let end_slope = law.load_end_slope_n * law.inv_travel_ref_per_m;
+    assert!((slope(0.05) - end_slope).abs() < 1e-6 * end_slope);
+    // … and past the solid travel (largest tabulated travel, 76 mm) the solid stiffness adds.
+    assert!((fit.largest_travel_m - 0.076).abs() < 1e-12);
+    assert!((slope(0.08) - end_slope - 1e9).abs() < 1e-6 * 1e9);
+    // The gap open means no force, whatever the speed.
+    assert_eq!(gear_force(&law, 0.0, 1.0), 0.0);
+    assert_eq!(gear_force(&law, -0.01, -1.0), 0.0);
+}
+
+#[test]
+fn branch_choice_follows_the_sign_of_the_closing_speed() {
+    // Seed eq. 3.2: loading for Δv > 0, unloading for Δv < 0 (outside the switching band).
+    let loops = mt2();
+    let fit = GearFit::fit(&loops, "test").expect("fit");
+    let law = fit.law(6.0 * KMH, None, 1e9, 1e-3);
+    let (load, unload) = (gear_force(&law, 0.03, 0.5), gear_force(&law, 0.03, -0.5));
+    assert!(load > 2.0 * unload, "load {load} unload {unload}");
+    let mid = gear_force(&law, 0.03, 0.0);
+    assert!((mid - 0.5 * (load + unload)).abs() < 1e-6 * load, "blend at Δv = 0");
+}
