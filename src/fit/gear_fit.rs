@@ -135,7 +135,7 @@ impl GearFit {
         );
         for i in 0..=100 {
             let x = fit.travel_ref(i as f64 / 100.0);
-            if !(x > 0.0) {
+            if x.is_nan() || x <= 0.0 {
                 return Err(InputError::BadTable {
                     file: file.to_string(),
                     reason: format!(

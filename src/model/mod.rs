@@ -8,5 +8,7 @@ pub mod contact;
 pub mod gear;
 pub mod lane;
 pub mod system;
+pub mod wide;
 
 pub use lane::Lane;
+pub use wide::{Wide, WideMask};

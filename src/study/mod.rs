@@ -7,10 +7,12 @@
 //! the file (or `--set`), the key and the value; see [`crate::error::InputError`].
 
 pub mod curves;
+pub mod params;
 mod parse;
 mod reader;
 
 pub use curves::{GearLoop, GearLoops};
+pub use params::{Param, ParamId};
 pub use parse::{apply_override, load_study, parse_study};
 
 /// A car: the striking car or the struck car.

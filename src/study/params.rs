@@ -1,0 +1,241 @@
+//! The numeric parameters of a study, by dotted name: listing them with nominal value and unit,
+//! and setting one on a validated [`Study`] with the same checks the file gets.
+//!
+//! Values are in the file's units (`mass_t` in tonnes, `speed_kmh` in km/h, …); the study holds
+//! SI. This is what `railimpact params` lists and what the columns of an `eval` case table name.
+
+use super::curves::KMH;
+use super::Study;
+
+/// Which field a parameter name refers to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ParamId {
+    StrikingMass,
+    StrikingSpeed,
+    StruckMass,
+    StruckSpeed,
+    LadingMass(usize),
+    LadingMu(usize),
+    LadingK(usize),
+    LadingC(usize),
+    LinkK(usize),
+    LinkC(usize),
+    LoopSpeed,
+    SolidTravel,
+    SolidStiffness,
+    GearSwitchingSpeed,
+    Step,
+    FrictionSwitchingSpeed,
+    TEnd,
+    SettleTime,
+    EnergyTolerance,
+    Gravity,
+    OutputInterval,
+}
+
+/// A parameter of a study: its dotted name, unit, and nominal value in that unit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Param {
+    pub name: String,
+    pub id: ParamId,
+    pub unit: &'static str,
+    pub value: f64,
+}
+
+/// The valid range of a parameter, as the reason a value fails.
+fn check(id: ParamId, v: f64) -> Option<&'static str> {
+    use ParamId::*;
+    if !v.is_finite() {
+        return Some("must be a finite number");
+    }
+    match id {
+        StrikingMass | StruckMass | LadingMass(_) => (v <= 0.0).then_some("must be > 0"),
+        StrikingSpeed | LadingMu(_) | LadingK(_) | LadingC(_) | LinkK(_) | LinkC(_)
+        | SettleTime => (v < 0.0).then_some("must be >= 0"),
+        StruckSpeed => None,
+        _ => (v <= 0.0).then_some("must be > 0"),
+    }
+}
+
+impl Study {
+    /// Every numeric parameter, in file order of sections.
+    pub fn params(&self) -> Vec<Param> {
+        use ParamId::*;
+        let mut v = Vec::new();
+        let mut push = |name: String, id: ParamId, unit: &'static str, value: f64| {
+            v.push(Param {
+                name,
+                id,
+                unit,
+                value,
+            });
+        };
+        push(
+            "striking_car.mass_t".into(),
+            StrikingMass,
+            "t",
+            self.striking_car.mass_kg / 1e3,
+        );
+        push(
+            "striking_car.speed_kmh".into(),
+            StrikingSpeed,
+            "km/h",
+            self.striking_car.speed_m_s / KMH,
+        );
+        push(
+            "struck_car.mass_t".into(),
+            StruckMass,
+            "t",
+            self.struck_car.mass_kg / 1e3,
+        );
+        push(
+            "struck_car.speed_kmh".into(),
+            StruckSpeed,
+            "km/h",
+            self.struck_car.speed_m_s / KMH,
+        );
+        for (j, l) in self.ladings.iter().enumerate() {
+            let n = &l.name;
+            push(
+                format!("lading.{n}.mass_t"),
+                LadingMass(j),
+                "t",
+                l.mass_kg / 1e3,
+            );
+            push(format!("lading.{n}.mu"), LadingMu(j), "1", l.mu);
+            push(
+                format!("lading.{n}.k_n_per_m"),
+                LadingK(j),
+                "N/m",
+                l.k_n_per_m,
+            );
+            push(
+                format!("lading.{n}.c_n_s_per_m"),
+                LadingC(j),
+                "N s/m",
+                l.c_n_s_per_m,
+            );
+        }
+        for (j, l) in self.links.iter().enumerate() {
+            push(
+                format!("link.{}.k_n_per_m", l.name),
+                LinkK(j),
+                "N/m",
+                l.k_n_per_m,
+            );
+            push(
+                format!("link.{}.c_n_s_per_m", l.name),
+                LinkC(j),
+                "N s/m",
+                l.c_n_s_per_m,
+            );
+        }
+        let g = &self.draft_gear;
+        let closing = self.striking_car.speed_m_s - self.struck_car.speed_m_s;
+        push(
+            "draft_gear.loop_speed_kmh".into(),
+            LoopSpeed,
+            "km/h",
+            g.loop_speed_m_s.unwrap_or(closing) / KMH,
+        );
+        let largest = g
+            .loops
+            .loops
+            .iter()
+            .map(|l| l.peak_travel_m())
+            .fold(0.0, f64::max);
+        push(
+            "draft_gear.solid_travel_mm".into(),
+            SolidTravel,
+            "mm",
+            g.solid_travel_m.unwrap_or(largest) * 1e3,
+        );
+        push(
+            "draft_gear.solid_stiffness_n_per_m".into(),
+            SolidStiffness,
+            "N/m",
+            g.solid_stiffness_n_per_m,
+        );
+        push(
+            "draft_gear.switching_speed_m_s".into(),
+            GearSwitchingSpeed,
+            "m/s",
+            g.switching_speed_m_s,
+        );
+        let s = &self.solver;
+        push("solver.step_s".into(), Step, "s", s.step_s);
+        push(
+            "solver.friction_switching_speed_m_s".into(),
+            FrictionSwitchingSpeed,
+            "m/s",
+            s.friction_switching_speed_m_s,
+        );
+        push("solver.t_end_s".into(), TEnd, "s", s.t_end_s);
+        push(
+            "solver.settle_time_s".into(),
+            SettleTime,
+            "s",
+            s.settle_time_s,
+        );
+        push(
+            "solver.energy_tolerance".into(),
+            EnergyTolerance,
+            "1",
+            s.energy_tolerance,
+        );
+        push(
+            "solver.gravity_m_s2".into(),
+            Gravity,
+            "m/s2",
+            s.gravity_m_s2,
+        );
+        push(
+            "solver.output_interval_s".into(),
+            OutputInterval,
+            "s",
+            s.output_interval_s,
+        );
+        v
+    }
+
+    /// The parameter called `name`, if the study has it.
+    pub fn param_id(&self, name: &str) -> Option<ParamId> {
+        self.params()
+            .into_iter()
+            .find(|p| p.name == name)
+            .map(|p| p.id)
+    }
+
+    /// Sets parameter `id` to `value` (file units); on a value out of range returns the reason
+    /// and leaves the study unchanged.
+    pub fn set_param(&mut self, id: ParamId, value: f64) -> Result<(), &'static str> {
+        use ParamId::*;
+        if let Some(reason) = check(id, value) {
+            return Err(reason);
+        }
+        match id {
+            StrikingMass => self.striking_car.mass_kg = value * 1e3,
+            StrikingSpeed => self.striking_car.speed_m_s = value * KMH,
+            StruckMass => self.struck_car.mass_kg = value * 1e3,
+            StruckSpeed => self.struck_car.speed_m_s = value * KMH,
+            LadingMass(j) => self.ladings[j].mass_kg = value * 1e3,
+            LadingMu(j) => self.ladings[j].mu = value,
+            LadingK(j) => self.ladings[j].k_n_per_m = value,
+            LadingC(j) => self.ladings[j].c_n_s_per_m = value,
+            LinkK(j) => self.links[j].k_n_per_m = value,
+            LinkC(j) => self.links[j].c_n_s_per_m = value,
+            LoopSpeed => self.draft_gear.loop_speed_m_s = Some(value * KMH),
+            SolidTravel => self.draft_gear.solid_travel_m = Some(value * 1e-3),
+            SolidStiffness => self.draft_gear.solid_stiffness_n_per_m = value,
+            GearSwitchingSpeed => self.draft_gear.switching_speed_m_s = value,
+            Step => self.solver.step_s = value,
+            FrictionSwitchingSpeed => self.solver.friction_switching_speed_m_s = value,
+            TEnd => self.solver.t_end_s = value,
+            SettleTime => self.solver.settle_time_s = value,
+            EnergyTolerance => self.solver.energy_tolerance = value,
+            Gravity => self.solver.gravity_m_s2 = value,
+            OutputInterval => self.solver.output_interval_s = value,
+        }
+        Ok(())
+    }
+}
