@@ -37,6 +37,14 @@ pub enum InputError {
         value: String,
         reason: String,
     },
+    #[error("{file}: row {row}, column `{column}` = {value}: {reason}")]
+    BadRow {
+        file: String,
+        row: usize,
+        column: String,
+        value: String,
+        reason: String,
+    },
     #[error("{file}: {reason}")]
     BadTable { file: String, reason: String },
     #[error("--set {arg}: {reason}")]

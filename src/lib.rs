@@ -8,12 +8,14 @@
 //!                                                      kernel outputs -> io (CSV, Parquet, SVG)
 //! ```
 
+pub mod convergence;
 pub mod error;
 pub mod fit;
 pub mod io;
 pub mod kernel;
 pub mod model;
 pub mod paper;
+pub mod sampling;
 pub mod study;
 
 pub use error::{Error, InputError, Result};

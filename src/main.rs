@@ -1,13 +1,9 @@
 //! The `railimpact` command line: parse, call the library, print, set the exit code
-//! (0 success, 2 bad input, 1 any other failure).
+//! (0 success, 2 bad input, 1 any other failure). The commands themselves are in `commands.rs`.
 
-use anyhow::Context;
-use clap::{Parser, Subcommand};
-use railimpact::fit::GearFit;
-use railimpact::io::trace::TraceRecorder;
-use railimpact::io::write_table;
-use railimpact::kernel::{setup, simulate_with, NoObserver};
-use railimpact::study::{curves::KMH, load_study};
+mod commands;
+
+use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -20,6 +16,15 @@ use std::process::ExitCode;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+}
+
+/// Which evaluation path `eval` uses.
+#[derive(Clone, Copy, ValueEnum)]
+pub enum KernelArg {
+    /// Many cases per SIMD vector, in lockstep (default).
+    Lanes,
+    /// One case at a time: the reference path.
+    Scalar,
 }
 
 #[derive(Subcommand)]
@@ -47,109 +52,89 @@ enum Command {
         #[arg(long, default_value = "studies")]
         studies: PathBuf,
     },
+    /// List every parameter of a study by dotted name, with nominal value and unit.
+    Params {
+        study: PathBuf,
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<String>,
+        /// Print a JSON array of {name, value, unit}.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Evaluate an explicit table of cases (CSV or Parquet, columns named by parameter).
+    Eval {
+        study: PathBuf,
+        /// The case table: one row per case, one column per parameter (others keep nominal values).
+        #[arg(long, value_name = "FILE")]
+        cases: PathBuf,
+        /// Output file (.parquet, or CSV otherwise): input columns, per-case outputs, status.
+        #[arg(long, value_name = "FILE")]
+        out: PathBuf,
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<String>,
+        #[arg(long, value_enum, default_value = "lanes")]
+        kernel: KernelArg,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress bar and no summary line.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Step-size study: slip error against h, measured against a fine reference run.
+    Convergence {
+        study: PathBuf,
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<String>,
+        /// Reference step (s).
+        #[arg(long, default_value_t = 1e-6)]
+        reference_step_s: f64,
+        /// Slip tolerance defining a good step (mm).
+        #[arg(long, default_value_t = 0.1)]
+        tolerance_mm: f64,
+        /// Also write the table to FILE (.parquet, or CSV otherwise).
+        #[arg(long, value_name = "FILE")]
+        out: Option<PathBuf>,
+    },
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match run(cli) {
+    let result = match cli.command {
+        Command::Simulate {
+            study,
+            set,
+            trace,
+            json,
+        } => commands::simulate(&study, &set, trace.as_deref(), json),
+        Command::Paper { out, studies } => commands::paper(&out, &studies),
+        Command::Params { study, set, json } => commands::params(&study, &set, json),
+        Command::Eval {
+            study,
+            cases,
+            out,
+            set,
+            kernel,
+            threads,
+            quiet,
+        } => commands::eval(&study, &cases, &out, &set, kernel, threads, quiet),
+        Command::Convergence {
+            study,
+            set,
+            reference_step_s,
+            tolerance_mm,
+            out,
+        } => commands::convergence(&study, &set, reference_step_s, tolerance_mm, out.as_deref()),
+    };
+    match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             let input = e
                 .downcast_ref::<railimpact::Error>()
                 .is_some_and(railimpact::Error::is_input)
                 || e.downcast_ref::<railimpact::InputError>().is_some();
-            eprintln!("error: {}", e.to_string().replace('\n', " "));
-            if input {
-                ExitCode::from(2)
-            } else {
-                ExitCode::from(1)
-            }
+            eprintln!("error: {}", format!("{e:#}").replace('\n', " "));
+            ExitCode::from(if input { 2 } else { 1 })
         }
     }
-}
-
-fn run(cli: Cli) -> anyhow::Result<()> {
-    match cli.command {
-        Command::Simulate {
-            study,
-            set,
-            trace,
-            json,
-        } => simulate_cmd(&study, &set, trace.as_deref(), json),
-        Command::Paper { out, studies } => paper_cmd(&out, &studies),
-    }
-}
-
-fn simulate_cmd(
-    path: &std::path::Path,
-    set: &[String],
-    trace: Option<&std::path::Path>,
-    json: bool,
-) -> anyhow::Result<()> {
-    let study = load_study(path, set)?;
-    let gear = &study.draft_gear;
-    let fit = GearFit::fit(&gear.loops, &gear.curves_path.display().to_string())?;
-    let s = setup(&study, &fit);
-    let (outputs, _) = match trace {
-        Some(_) => {
-            let mut rec = TraceRecorder::new(
-                &s.topology,
-                study.solver.step_s,
-                study.solver.output_interval_s,
-                study.solver.t_end_s,
-            );
-            let r = simulate_with(&s, &mut rec);
-            let file = trace.expect("matched Some");
-            write_table(file, &rec.into_table())
-                .with_context(|| "writing the trace".to_string())?;
-            r
-        }
-        None => simulate_with(&s, &mut NoObserver),
-    };
-    let cols = outputs.numeric_columns();
-    if json {
-        let mut m = serde_json::Map::new();
-        for (k, v) in &cols {
-            m.insert(
-                k.clone(),
-                serde_json::Number::from_f64(*v)
-                    .map_or(serde_json::Value::Null, serde_json::Value::Number),
-            );
-        }
-        m.insert("status".into(), outputs.status.as_str().into());
-        println!("{}", serde_json::Value::Object(m));
-    } else {
-        println!(
-            "study: {}{}",
-            study.file,
-            if study.title.is_empty() {
-                String::new()
-            } else {
-                format!(" ({})", study.title)
-            }
-        );
-        println!(
-            "impact speed: {:.3} km/h; draft-gear loop at {:.3} km/h (tested {:.1}-{:.1} km/h); fit residual <= {:.2} % of loop peak",
-            (study.striking_car.speed_m_s - study.struck_car.speed_m_s) / KMH,
-            s.loop_speed_m_s / KMH,
-            fit.speed_min_m_s / KMH,
-            fit.speed_max_m_s / KMH,
-            100.0 * fit.worst_relative_residual()
-        );
-        let width = cols.iter().map(|(k, _)| k.len()).max().unwrap_or(6).max(6);
-        for (k, v) in &cols {
-            println!("{k:<width$}  {v:.6e}");
-        }
-        println!("{:<width$}  {}", "status", outputs.status.as_str());
-    }
-    Ok(())
-}
-
-fn paper_cmd(out: &std::path::Path, studies: &std::path::Path) -> anyhow::Result<()> {
-    let cases = railimpact::paper::load_cases(studies)?;
-    let rows = railimpact::paper::run(&cases)?;
-    railimpact::paper::write_outputs(out, &cases, &rows)?;
-    print!("{}", railimpact::paper::markdown(&rows));
-    println!("wrote {}/paper_cases.csv, paper_cases.parquet, paper_cases.md, gear_fit_residuals.csv, figure6-9 SVGs", out.display());
-    Ok(())
 }

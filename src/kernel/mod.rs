@@ -4,11 +4,13 @@
 //! loop with its stopping rule and trackers; [`outputs`] names what comes out. The kernel never
 //! does IO and never allocates inside its step loop.
 
+pub mod batch;
 pub mod case;
 pub mod outputs;
 pub mod rk4;
 pub mod setup;
 
+pub use batch::{evaluate, BatchOptions, Isa, Kernel, LANES};
 pub use case::{run, Control, NoObserver, Observer, Track};
 pub use outputs::{CaseOutputs, Status};
 pub use rk4::Workspace;

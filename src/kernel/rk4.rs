@@ -62,23 +62,13 @@ pub fn finish_step<L: Lane>(
 ) {
     let half_h = h_s * L::splat(0.5);
     let sixth_h = h_s / L::splat(6.0);
-    let two = L::splat(2.0);
-    for ((s, &yi), &k) in ws.stage.iter_mut().zip(y.iter()).zip(&ws.k1) {
-        *s = yi + half_h * k;
-    }
+    L::axpy(&mut ws.stage, y, half_h, &ws.k1);
     derivatives(topo, p, &ws.stage, &mut ws.k2, &mut ws.scratch_force_n);
-    for ((s, &yi), &k) in ws.stage.iter_mut().zip(y.iter()).zip(&ws.k2) {
-        *s = yi + half_h * k;
-    }
+    L::axpy(&mut ws.stage, y, half_h, &ws.k2);
     derivatives(topo, p, &ws.stage, &mut ws.k3, &mut ws.scratch_force_n);
-    for ((s, &yi), &k) in ws.stage.iter_mut().zip(y.iter()).zip(&ws.k3) {
-        *s = yi + h_s * k;
-    }
+    L::axpy(&mut ws.stage, y, h_s, &ws.k3);
     derivatives(topo, p, &ws.stage, &mut ws.k4, &mut ws.scratch_force_n);
-    for (i, yi) in y.iter_mut().enumerate() {
-        let incr = ws.k1[i] + two * ws.k2[i] + two * ws.k3[i] + ws.k4[i];
-        *yi = L::select(active, *yi + sixth_h * incr, *yi);
-    }
+    L::rk4_update(y, [&ws.k1, &ws.k2, &ws.k3, &ws.k4], sixth_h, active);
 }
 
 /// One full RK4 step (seed eq. 4.5) in the active lanes; returns the coupler at the step's start.

@@ -1,0 +1,255 @@
+//! The commands of the binary: each reads its inputs through the library, runs, and writes or
+//! prints. Errors are `anyhow` here; the library's `InputError`s inside them give exit code 2.
+
+use crate::KernelArg;
+use anyhow::Context;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use railimpact::convergence::{largest_good_step, study_steps, DEFAULT_STEPS_S};
+use railimpact::fit::GearFit;
+use railimpact::io::case_file::read_cases;
+use railimpact::io::table::outputs_table;
+use railimpact::io::trace::TraceRecorder;
+use railimpact::io::{write_table, Column, Table};
+use railimpact::kernel::{evaluate, setup, simulate_with, BatchOptions, Isa, Kernel, NoObserver};
+use railimpact::sampling::CaseTable;
+use railimpact::study::{curves::KMH, load_study, Study};
+use std::io::IsTerminal;
+use std::path::Path;
+use std::time::Instant;
+
+fn fit_of(study: &Study) -> anyhow::Result<GearFit> {
+    let g = &study.draft_gear;
+    Ok(GearFit::fit(
+        &g.loops,
+        &g.curves_path.display().to_string(),
+    )?)
+}
+
+pub fn simulate(
+    path: &Path,
+    set: &[String],
+    trace: Option<&Path>,
+    json: bool,
+) -> anyhow::Result<()> {
+    let study = load_study(path, set)?;
+    let fit = fit_of(&study)?;
+    let s = setup(&study, &fit);
+    let outputs = match trace {
+        Some(file) => {
+            let sv = &study.solver;
+            let mut rec =
+                TraceRecorder::new(&s.topology, sv.step_s, sv.output_interval_s, sv.t_end_s);
+            let (outputs, _) = simulate_with(&s, &mut rec);
+            write_table(file, &rec.into_table()).context("writing the trace")?;
+            outputs
+        }
+        None => simulate_with(&s, &mut NoObserver).0,
+    };
+    let cols = outputs.numeric_columns();
+    if json {
+        let mut m = serde_json::Map::new();
+        for (k, v) in &cols {
+            let n = serde_json::Number::from_f64(*v)
+                .map_or(serde_json::Value::Null, serde_json::Value::Number);
+            m.insert(k.clone(), n);
+        }
+        m.insert("status".into(), outputs.status.as_str().into());
+        println!("{}", serde_json::Value::Object(m));
+        return Ok(());
+    }
+    let title = if study.title.is_empty() {
+        String::new()
+    } else {
+        format!(" ({})", study.title)
+    };
+    println!("study: {}{title}", study.file);
+    println!(
+        "impact speed {:.3} km/h; draft-gear loop at {:.3} km/h (tested {:.1}-{:.1} km/h); \
+         fit residual <= {:.4} % of loop peak force",
+        (study.striking_car.speed_m_s - study.struck_car.speed_m_s) / KMH,
+        s.loop_speed_m_s / KMH,
+        fit.speed_min_m_s / KMH,
+        fit.speed_max_m_s / KMH,
+        100.0 * fit.worst_relative_residual()
+    );
+    let width = cols.iter().map(|(k, _)| k.len()).max().unwrap_or(6);
+    for (k, v) in &cols {
+        println!("{k:<width$}  {v:.6e}");
+    }
+    println!("{:<width$}  {}", "status", outputs.status.as_str());
+    Ok(())
+}
+
+pub fn paper(out: &Path, studies: &Path) -> anyhow::Result<()> {
+    let cases = railimpact::paper::load_cases(studies)?;
+    let rows = railimpact::paper::run(&cases)?;
+    railimpact::paper::write_outputs(out, &cases, &rows)?;
+    print!("{}", railimpact::paper::markdown(&rows));
+    println!(
+        "wrote {}: paper_cases.csv, paper_cases.parquet, paper_cases.md, gear_fit_residuals.csv, figure6-9 SVGs",
+        out.display()
+    );
+    Ok(())
+}
+
+pub fn params(path: &Path, set: &[String], json: bool) -> anyhow::Result<()> {
+    let study = load_study(path, set)?;
+    let params = study.params();
+    if json {
+        let v: Vec<serde_json::Value> = params
+            .iter()
+            .map(|p| serde_json::json!({ "name": p.name, "value": p.value, "unit": p.unit }))
+            .collect();
+        println!("{}", serde_json::Value::Array(v));
+    } else {
+        let width = params.iter().map(|p| p.name.len()).max().unwrap_or(4);
+        for p in &params {
+            println!(
+                "{:<width$}  {:<14}  {}",
+                p.name,
+                format!("{}", p.value),
+                p.unit
+            );
+        }
+    }
+    Ok(())
+}
+
+pub fn eval(
+    path: &Path,
+    cases: &Path,
+    out: &Path,
+    set: &[String],
+    kernel: KernelArg,
+    threads: Option<usize>,
+    quiet: bool,
+) -> anyhow::Result<()> {
+    let study = load_study(path, set)?;
+    let fit = fit_of(&study)?;
+    let (names, columns) = read_cases(cases)?;
+    let table = CaseTable::new(&study, names, columns, &cases.display().to_string())?;
+    if threads == Some(0) {
+        return Err(railimpact::InputError::BadOverride {
+            arg: "--threads 0".into(),
+            reason: "must be >= 1".into(),
+        }
+        .into());
+    }
+    let n = table.len();
+    let bar = if quiet || !std::io::stderr().is_terminal() {
+        ProgressBar::hidden()
+    } else {
+        let b = ProgressBar::with_draw_target(Some(n as u64), ProgressDrawTarget::stderr());
+        b.set_style(
+            ProgressStyle::with_template("{bar:40} {pos}/{len} cases  {elapsed} (eta {eta})")
+                .expect("template"),
+        );
+        b
+    };
+    let opts = BatchOptions {
+        kernel: match kernel {
+            KernelArg::Lanes => Kernel::Lanes,
+            KernelArg::Scalar => Kernel::Scalar,
+        },
+        threads,
+        ..Default::default()
+    };
+    // Group lanes by impact speed: cases of similar length end together.
+    let key = |i: usize| table.study(&study, i).striking_car.speed_m_s;
+    let started = Instant::now();
+    let outputs = evaluate(
+        n,
+        |i| table.setup(&study, &fit, i),
+        key,
+        &opts,
+        |k| bar.inc(k as u64),
+    );
+    let seconds = started.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    write_table(out, &outputs_table(&table.names, &table.columns, &outputs))?;
+    if !quiet {
+        let steps: u64 = outputs.iter().map(|o| o.steps).sum();
+        let not_ok = outputs.iter().filter(|o| o.status.as_str() != "ok").count();
+        eprintln!(
+            "{n} cases ({not_ok} not ok) in {seconds:.3} s: {:.1} cases/s, {:.3e} case-steps/s ({} kernel, {}); wrote {}",
+            n as f64 / seconds,
+            steps as f64 / seconds,
+            match kernel {
+                KernelArg::Lanes => "lanes",
+                KernelArg::Scalar => "scalar",
+            },
+            Isa::detect().as_str(),
+            out.display()
+        );
+    }
+    Ok(())
+}
+
+pub fn convergence(
+    path: &Path,
+    set: &[String],
+    reference_step_s: f64,
+    tolerance_mm: f64,
+    out: Option<&Path>,
+) -> anyhow::Result<()> {
+    let study = load_study(path, set)?;
+    let fit = fit_of(&study)?;
+    let steps: Vec<f64> = DEFAULT_STEPS_S
+        .iter()
+        .copied()
+        .filter(|&h| h > reference_step_s)
+        .collect();
+    let (reference, results) = study_steps(&study, &fit, reference_step_s, &steps);
+    println!(
+        "reference h = {reference_step_s:e} s: status {}, slips {:?} m",
+        reference.status.as_str(),
+        reference.slip_lading_m
+    );
+    println!(
+        "{:>10}  {:>16}  {:>12}  status",
+        "step_s", "max_slip_err_mm", "steps"
+    );
+    for r in &results {
+        println!(
+            "{:>10.2e}  {:>16.6}  {:>12}  {}",
+            r.step_s,
+            1e3 * r.max_slip_error_m,
+            r.outputs.steps,
+            r.outputs.status.as_str()
+        );
+    }
+    match largest_good_step(&results, tolerance_mm * 1e-3) {
+        Some(h) => {
+            println!("largest h with every slip within {tolerance_mm} mm of the reference: {h:e} s")
+        }
+        None => {
+            println!("no step tried keeps every slip within {tolerance_mm} mm of the reference")
+        }
+    }
+    if let Some(file) = out {
+        let mut t = Table::default();
+        t.push(
+            "step_s",
+            Column::F64(results.iter().map(|r| r.step_s).collect()),
+        );
+        t.push(
+            "max_slip_error_m",
+            Column::F64(results.iter().map(|r| r.max_slip_error_m).collect()),
+        );
+        t.push(
+            "steps",
+            Column::U64(results.iter().map(|r| r.outputs.steps).collect()),
+        );
+        t.push(
+            "status",
+            Column::Str(
+                results
+                    .iter()
+                    .map(|r| r.outputs.status.as_str().to_string())
+                    .collect(),
+            ),
+        );
+        write_table(file, &t)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,77 @@
+//! Step-size study: how the slips of a case change with the RK4 step `h`, measured against a fine
+//! reference run, and the largest `h` that keeps every slip within a tolerance of it.
+
+use crate::fit::GearFit;
+use crate::kernel::{setup, simulate, CaseOutputs};
+use crate::study::Study;
+
+/// One step size's result.
+#[derive(Debug, Clone)]
+pub struct StepResult {
+    pub step_s: f64,
+    pub outputs: CaseOutputs,
+    /// Largest |slip − reference slip| over every `slip_lading_*` and `slip_on_support_*` (m).
+    pub max_slip_error_m: f64,
+}
+
+/// Default step sizes tried, coarse to fine (s).
+pub const DEFAULT_STEPS_S: [f64; 9] = [2e-4, 1e-4, 5e-5, 4e-5, 2e-5, 1e-5, 5e-6, 2e-6, 1.5e-6];
+
+/// Runs `study` at `reference_step_s` and at each of `steps_s`.
+pub fn study_steps(
+    study: &Study,
+    fit: &GearFit,
+    reference_step_s: f64,
+    steps_s: &[f64],
+) -> (CaseOutputs, Vec<StepResult>) {
+    let at = |h: f64| {
+        let mut s = study.clone();
+        s.solver.step_s = h;
+        simulate(&setup(&s, fit))
+    };
+    let reference = at(reference_step_s);
+    let slips = |o: &CaseOutputs| -> Vec<f64> {
+        o.slip_lading_m
+            .iter()
+            .chain(&o.slip_on_support_m)
+            .copied()
+            .collect()
+    };
+    let ref_slips = slips(&reference);
+    let results = steps_s
+        .iter()
+        .map(|&h| {
+            let outputs = at(h);
+            let max_slip_error_m = slips(&outputs)
+                .iter()
+                .zip(&ref_slips)
+                .map(|(a, b)| (a - b).abs())
+                .fold(
+                    0.0,
+                    |m: f64, e| if e.is_nan() { f64::INFINITY } else { m.max(e) },
+                );
+            StepResult {
+                step_s: h,
+                outputs,
+                max_slip_error_m,
+            }
+        })
+        .collect();
+    (reference, results)
+}
+
+/// The largest step whose slips are all within `tolerance_m` of the reference, with status ok,
+/// such that every finer step tried is within it too.
+pub fn largest_good_step(results: &[StepResult], tolerance_m: f64) -> Option<f64> {
+    let mut sorted: Vec<&StepResult> = results.iter().collect();
+    sorted.sort_by(|a, b| a.step_s.total_cmp(&b.step_s));
+    let mut best = None;
+    for r in sorted {
+        if r.max_slip_error_m <= tolerance_m && r.outputs.status.as_str() == "ok" {
+            best = Some(r.step_s);
+        } else {
+            break;
+        }
+    }
+    best
+}

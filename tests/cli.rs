@@ -1,0 +1,347 @@
+//! The command line end to end: `simulate --json` and `--trace`, `params` on every study,
+//! `eval` (bit-identical to the scalar path, and every bad table refused with exit code 2).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_railimpact"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().expect("run railimpact")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn study(name: &str) -> String {
+    format!("studies/{name}")
+}
+
+fn studies() -> Vec<PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies");
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .expect("studies/")
+        .map(|e| e.expect("entry").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn simulate_json_has_every_documented_column() {
+    let o = run(&[
+        "simulate",
+        &study("paper_case1.toml"),
+        "--json",
+        "--set",
+        "striking_car.speed_kmh=6",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
+    for key in [
+        "slip_lading_1_m",
+        "slip_lading_2_m",
+        "slip_on_support_1_m",
+        "slip_on_support_2_m",
+        "final_slip_lading_1_m",
+        "final_slip_lading_2_m",
+        "max_gear_travel_m",
+        "peak_coupler_force_n",
+        "peak_accel_striking_car_m_s2",
+        "peak_accel_struck_car_m_s2",
+        "peak_accel_lading_1_m_s2",
+        "peak_accel_lading_2_m_s2",
+        "energy_residual_j",
+    ] {
+        assert!(
+            v[key].as_f64().is_some_and(f64::is_finite),
+            "{key}: {}",
+            v[key]
+        );
+    }
+    assert_eq!(v["status"], "ok");
+    // 6 km/h case 1: the paper command's row (results/paper/paper_cases.csv) to the last bit.
+    let csv = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("results/paper/paper_cases.csv"),
+    )
+    .unwrap();
+    let row = csv
+        .lines()
+        .find(|l| l.starts_with("case1,6,"))
+        .expect("case1 at 6 km/h");
+    let slip1: f64 = row.split(',').nth(2).unwrap().parse().unwrap();
+    assert_eq!(v["slip_lading_1_m"].as_f64().unwrap(), slip1);
+}
+
+#[test]
+fn trace_is_written_as_parquet_and_csv_with_the_documented_columns() {
+    let dir = tempfile::tempdir().unwrap();
+    for ext in ["csv", "parquet"] {
+        let file = dir.path().join(format!("trace.{ext}"));
+        let o = run(&[
+            "simulate",
+            &study("paper_case3.toml"),
+            "--trace",
+            file.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(file.is_file());
+        if ext == "csv" {
+            let text = std::fs::read_to_string(&file).unwrap();
+            let header = text.lines().next().unwrap();
+            for col in [
+                "t_s",
+                "x_striking_car_m",
+                "v_lading_2_m_s",
+                "a_struck_car_m_s2",
+                "gear_travel_m",
+                "gear_force_n",
+                "contact_force_lading_1_n",
+            ] {
+                assert!(
+                    header.split(',').any(|c| c == col),
+                    "{col} missing from {header}"
+                );
+            }
+            // Sampled every output_interval_s = 1 ms from t = 0 to the end (about 0.6 s).
+            let rows = text.lines().count() - 1;
+            assert!((400..2000).contains(&rows), "{rows} rows");
+        } else {
+            let f = std::fs::File::open(&file).unwrap();
+            let r =
+                parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(f).unwrap();
+            assert!(r.schema().field_with_name("gear_force_n").is_ok());
+        }
+    }
+    // No temporary file is left beside the outputs.
+    let left: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(left.len(), 2, "{left:?}");
+}
+
+#[test]
+fn params_lists_every_parameter_of_every_study() {
+    for path in studies() {
+        let o = run(&["params", path.to_str().unwrap(), "--json"]);
+        assert!(o.status.success(), "{}: {}", path.display(), stderr(&o));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let list = v.as_array().expect("array");
+        let names: Vec<&str> = list.iter().map(|p| p["name"].as_str().unwrap()).collect();
+        let s = railimpact::study::load_study(&path, &[]).unwrap();
+        let mut expected = vec![
+            "striking_car.mass_t",
+            "striking_car.speed_kmh",
+            "struck_car.mass_t",
+            "struck_car.speed_kmh",
+        ];
+        let lading: Vec<String> = s
+            .ladings
+            .iter()
+            .flat_map(|l| {
+                ["mass_t", "mu", "k_n_per_m", "c_n_s_per_m"]
+                    .map(|k| format!("lading.{}.{k}", l.name))
+            })
+            .collect();
+        expected.extend(lading.iter().map(String::as_str));
+        for n in expected {
+            assert!(names.contains(&n), "{}: {n} not listed", path.display());
+        }
+        for p in list {
+            assert!(
+                p["value"].as_f64().is_some() && p["unit"].as_str().is_some(),
+                "{p}"
+            );
+        }
+        // Every listed name is accepted back as a case-table column and as --set.
+        for p in list {
+            let arg = format!("{}={}", p["name"].as_str().unwrap(), p["value"]);
+            let o = run(&["params", path.to_str().unwrap(), "--set", &arg]);
+            assert!(o.status.success(), "--set {arg}: {}", stderr(&o));
+        }
+    }
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.to_str().unwrap().to_string()
+}
+
+#[test]
+fn eval_lanes_and_scalar_agree_bit_for_bit_and_keep_the_input_columns() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut csv = String::from("striking_car.speed_kmh,lading.upper.mu,lading.lower.mass_t\n");
+    for i in 0..19 {
+        csv.push_str(&format!(
+            "{},{},{}\n",
+            4.0 + 0.27 * i as f64,
+            0.25 + 0.01 * i as f64,
+            25.0 + (i % 5) as f64
+        ));
+    }
+    let cases = write(dir.path(), "cases.csv", &csv);
+    let mut outs = Vec::new();
+    for (kernel, threads) in [("lanes", "2"), ("scalar", "1"), ("lanes", "1")] {
+        let out = dir.path().join(format!("out_{kernel}_{threads}.csv"));
+        let o = run(&[
+            "eval",
+            &study("paper_case1.toml"),
+            "--cases",
+            &cases,
+            "--out",
+            out.to_str().unwrap(),
+            "--kernel",
+            kernel,
+            "--threads",
+            threads,
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(stderr(&o).contains("case-steps/s"), "{}", stderr(&o));
+        outs.push(std::fs::read_to_string(out).unwrap());
+    }
+    assert_eq!(outs[0], outs[1], "lanes vs scalar");
+    assert_eq!(outs[0], outs[2], "2 threads vs 1");
+    let header = outs[0].lines().next().unwrap();
+    assert!(
+        header.starts_with(
+            "striking_car.speed_kmh,lading.upper.mu,lading.lower.mass_t,slip_lading_1_m"
+        ),
+        "{header}"
+    );
+    assert!(header.ends_with(",status"));
+    assert_eq!(outs[0].lines().count(), 20);
+    // Parquet output, read back.
+    let pq = dir.path().join("out.parquet");
+    let o = run(&[
+        "eval",
+        &study("paper_case1.toml"),
+        "--cases",
+        &cases,
+        "--out",
+        pq.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success() && o.stderr.is_empty(), "{}", stderr(&o));
+    let r = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(
+        std::fs::File::open(&pq).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(r.metadata().file_metadata().num_rows(), 19);
+}
+
+#[test]
+fn eval_refuses_bad_tables_naming_column_and_row() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = [
+        (
+            "unknown.csv",
+            "striking_car.speed_kmh,striking_car.colour\n6,1\n",
+            &["striking_car.colour"][..],
+        ),
+        (
+            "missing.csv",
+            "striking_car.speed_kmh,lading.upper.mu\n6,0.3\n7,\n",
+            &["row 2", "lading.upper.mu", "missing"][..],
+        ),
+        (
+            "short.csv",
+            "striking_car.speed_kmh,lading.upper.mu\n6,0.3\n7\n",
+            &["row 2", "lading.upper.mu"][..],
+        ),
+        (
+            "nan.csv",
+            "striking_car.speed_kmh\n6\nnan\n",
+            &["row 2", "striking_car.speed_kmh"][..],
+        ),
+        (
+            "inf.csv",
+            "striking_car.speed_kmh\ninf\n",
+            &["row 1", "striking_car.speed_kmh"][..],
+        ),
+        (
+            "text.csv",
+            "striking_car.speed_kmh\nfast\n",
+            &["row 1", "striking_car.speed_kmh", "not a number"][..],
+        ),
+        ("empty.csv", "", &["empty"][..]),
+        (
+            "header_only.csv",
+            "striking_car.speed_kmh\n",
+            &["empty"][..],
+        ),
+        (
+            "negative_mass.csv",
+            "lading.upper.mass_t\n20\n-5\n",
+            &["row 2", "lading.upper.mass_t", "> 0"][..],
+        ),
+        (
+            "twice.csv",
+            "lading.upper.mu,lading.upper.mu\n0.3,0.3\n",
+            &["twice"][..],
+        ),
+    ];
+    for (name, text, needles) in bad {
+        let cases = write(dir.path(), name, text);
+        let out = dir.path().join(format!("{name}.parquet"));
+        let o = run(&[
+            "eval",
+            &study("paper_case1.toml"),
+            "--cases",
+            &cases,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
+        assert_eq!(err.lines().count(), 1, "{name}: {err}");
+        assert!(
+            err.starts_with("error:") && !err.contains("panicked"),
+            "{name}: {err}"
+        );
+        for n in needles {
+            assert!(err.contains(n), "{name}: `{n}` not in {err}");
+        }
+        assert!(!out.exists(), "{name}: output written");
+    }
+    // A Parquet table with a null.
+    use arrow::array::Float64Array;
+    use arrow::datatypes::{DataType, Field, Schema};
+    use std::sync::Arc;
+    let schema = Arc::new(Schema::new(vec![Field::new(
+        "striking_car.speed_kmh",
+        DataType::Float64,
+        true,
+    )]));
+    let col = Arc::new(Float64Array::from(vec![Some(6.0), None]));
+    let batch = arrow::record_batch::RecordBatch::try_new(schema.clone(), vec![col]).unwrap();
+    let path = dir.path().join("null.parquet");
+    let mut w =
+        parquet::arrow::ArrowWriter::try_new(std::fs::File::create(&path).unwrap(), schema, None)
+            .unwrap();
+    w.write(&batch).unwrap();
+    w.close().unwrap();
+    let out = dir.path().join("null_out.parquet");
+    let o = run(&[
+        "eval",
+        &study("paper_case1.toml"),
+        "--cases",
+        path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("row 2") && err.contains("striking_car.speed_kmh"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}
