@@ -72,7 +72,7 @@ fn bench(c: &mut Criterion) {
     });
     g.finish();
 
-    let t2 = speeds(&s, 256);
+    let t2 = speeds(&s, 1024);
     let steps2 = case_steps(&eval(&s, &fit, &t2, &one(Kernel::Lanes, true)));
     let mut g = c.benchmark_group("threads");
     g.sample_size(10)

@@ -42,7 +42,10 @@ impl TraceRecorder {
 
     /// The recorded history as a table.
     pub fn into_table(mut self) -> Table {
-        if self.last_step.is_some_and(|step| step % self.every != 0) {
+        if self
+            .last_step
+            .is_some_and(|step| !step.is_multiple_of(self.every))
+        {
             self.push_row();
         }
         let nb = self.n_bodies;
@@ -73,7 +76,7 @@ impl Observer<f64> for TraceRecorder {
         r.push(c.travel_m);
         r.push(c.force_n);
         r.extend_from_slice(contact);
-        if step % self.every == 0 {
+        if step.is_multiple_of(self.every) {
             self.push_row();
         }
         self.last_step = Some(step);

@@ -7,8 +7,9 @@
 //! case has ended is masked and stops changing; a group ends when all its lanes have. The last
 //! partial group is padded by repeating its last real case; the padding lanes' results are dropped.
 //!
-//! The group loop is compiled three times, for AVX-512, AVX2 and baseline x86-64 (SSE2) or the
-//! target's default elsewhere, and the best the CPU supports is chosen at run time: one binary,
+//! The group loop is compiled for three lane types of `crate::model::simd_x86`, AVX-512, AVX2 and
+//! baseline x86-64 (SSE2), or for the portable array type `Wide` elsewhere, and the
+//! best the CPU supports is chosen at run time: one binary,
 //! no `-C target-cpu=native`. The lanes compute exactly the scalar operations, so the outputs are
 //! bit-for-bit those of the scalar path, whatever the ISA, the thread count or the group a case
 //! falls in. Memory is bounded per group: a group's setups are built when it starts and only its
@@ -19,14 +20,44 @@ use super::outputs::CaseOutputs;
 use super::rk4::Workspace;
 use super::setup::Setup;
 use crate::model::gear::GearLaw;
-use crate::model::system::{Params, Topology};
+use crate::model::system::Params;
+use crate::model::Lane;
+#[cfg(not(target_arch = "x86_64"))]
 use crate::model::Wide;
 use rayon::prelude::*;
 
-/// Cases per lockstep group (one AVX-512 register of `f64`).
-pub const LANES: usize = 8;
-/// The lane type of the lockstep path.
-pub type W = Wide<LANES>;
+/// Cases per lockstep group (two AVX-512 registers of `f64`).
+pub const LANES: usize = 16;
+
+/// A lane type of eight cases that the batch kernel can pack and unpack.
+pub trait GroupLane: Lane {
+    fn from_array(a: [f64; LANES]) -> Self;
+    fn to_array(self) -> [f64; LANES];
+}
+
+#[cfg(target_arch = "x86_64")]
+impl<T: crate::model::simd_x86::Pack> GroupLane for T {
+    #[inline(always)]
+    fn from_array(a: [f64; LANES]) -> Self {
+        T::from_array(a)
+    }
+    #[inline(always)]
+    fn to_array(self) -> [f64; LANES] {
+        T::to_array(self)
+    }
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+impl GroupLane for Wide<LANES> {
+    #[inline(always)]
+    fn from_array(a: [f64; LANES]) -> Self {
+        Wide(a)
+    }
+    #[inline(always)]
+    fn to_array(self) -> [f64; LANES] {
+        self.0
+    }
+}
 
 /// Which path evaluates the cases.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -88,26 +119,28 @@ impl Default for BatchOptions {
         BatchOptions {
             kernel: Kernel::Lanes,
             threads: None,
-            chunk_cases: 64,
+            chunk_cases: LANES,
             sort_by_key: true,
             isa: None,
         }
     }
 }
 
-fn pack_vec(lanes: &[&Params<f64>], f: impl Fn(&Params<f64>) -> &Vec<f64>) -> Vec<W> {
-    let n = f(lanes[0]).len();
-    (0..n)
-        .map(|i| W::from_fn(|l| f(lanes[l.min(lanes.len() - 1)])[i]))
+/// Lane `l` of a group of `n` cases takes case `min(l, n − 1)`: the last partial group is
+/// padded by repeating its last real case (its results are dropped).
+#[inline(always)]
+fn pack<L: GroupLane>(n: usize, f: impl Fn(usize) -> f64) -> L {
+    L::from_array(std::array::from_fn(|l| f(l.min(n - 1))))
+}
+
+fn pack_vec<L: GroupLane>(lanes: &[&Params<f64>], f: impl Fn(&Params<f64>) -> &Vec<f64>) -> Vec<L> {
+    (0..f(lanes[0]).len())
+        .map(|i| pack(lanes.len(), |l| f(lanes[l])[i]))
         .collect()
 }
 
-fn pack(lanes: &[&Params<f64>], f: impl Fn(&Params<f64>) -> f64) -> W {
-    W::from_fn(|l| f(lanes[l.min(lanes.len() - 1)]))
-}
-
-fn pack_gear(lanes: &[&Params<f64>]) -> GearLaw<W> {
-    let g = |f: &dyn Fn(&GearLaw<f64>) -> f64| pack(lanes, |p| f(&p.gear));
+fn pack_gear<L: GroupLane>(lanes: &[&Params<f64>]) -> GearLaw<L> {
+    let g = |f: &dyn Fn(&GearLaw<f64>) -> f64| pack(lanes.len(), |l| f(&lanes[l].gear));
     GearLaw {
         inv_travel_ref_per_m: g(&|x| x.inv_travel_ref_per_m),
         load_n: std::array::from_fn(|j| g(&|x| x.load_n[j])),
@@ -121,7 +154,7 @@ fn pack_gear(lanes: &[&Params<f64>]) -> GearLaw<W> {
 }
 
 /// Packs up to [`LANES`] cases' parameters, padding by repeating the last one.
-pub fn pack_params(lanes: &[&Params<f64>]) -> Params<W> {
+pub fn pack_params<L: GroupLane>(lanes: &[&Params<f64>]) -> Params<L> {
     Params {
         mass_kg: pack_vec(lanes, |p| &p.mass_kg),
         inv_mass_per_kg: pack_vec(lanes, |p| &p.inv_mass_per_kg),
@@ -130,22 +163,58 @@ pub fn pack_params(lanes: &[&Params<f64>]) -> Params<W> {
         contact_c_n_s_per_m: pack_vec(lanes, |p| &p.contact_c_n_s_per_m),
         link_k_n_per_m: pack_vec(lanes, |p| &p.link_k_n_per_m),
         link_c_n_s_per_m: pack_vec(lanes, |p| &p.link_c_n_s_per_m),
-        inv_v0_s_per_m: pack(lanes, |p| p.inv_v0_s_per_m),
+        inv_v0_s_per_m: pack(lanes.len(), |l| lanes[l].inv_v0_s_per_m),
         gear: pack_gear(lanes),
     }
 }
 
-/// Runs one group of up to [`LANES`] cases of the same topology in lockstep.
+/// Runs one group of up to [`LANES`] cases of the same topology in lockstep with the best
+/// lane type `isa` allows on this CPU.
 pub fn run_group(setups: &[Setup], isa: Isa) -> Vec<CaseOutputs> {
     assert!(
         !setups.is_empty() && setups.len() <= LANES,
         "a group holds 1..={LANES} cases"
     );
+    #[cfg(target_arch = "x86_64")]
+    {
+        use crate::model::simd_x86::Sse2;
+        match isa {
+            // SAFETY: the CPU has the features: checked right here.
+            Isa::Avx512 if std::is_x86_feature_detected!("avx512f") => unsafe {
+                group_avx512(setups)
+            },
+            Isa::Avx2 if std::is_x86_feature_detected!("avx2") => unsafe { group_avx2(setups) },
+            _ => run_group_as::<Sse2>(setups),
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = isa;
+        run_group_as::<Wide<LANES>>(setups)
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2,avx")]
+unsafe fn group_avx512(setups: &[Setup]) -> Vec<CaseOutputs> {
+    run_group_as::<crate::model::simd_x86::Avx512>(setups)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,avx")]
+unsafe fn group_avx2(setups: &[Setup]) -> Vec<CaseOutputs> {
+    run_group_as::<crate::model::simd_x86::Avx2>(setups)
+}
+
+/// Packs, runs and unpacks one group; inlined into each ISA's entry point so that the whole step
+/// loop is compiled for that ISA.
+#[inline(always)]
+fn run_group_as<L: GroupLane>(setups: &[Setup]) -> Vec<CaseOutputs> {
     let topo = &setups[0].topology;
-    let last = setups.len() - 1;
+    let n = setups.len();
     let params: Vec<&Params<f64>> = setups.iter().map(|s| &s.params).collect();
-    let p = pack_params(&params);
-    let c = |f: fn(&Control<f64>) -> f64| W::from_fn(|l| f(&setups[l.min(last)].control));
+    let p: Params<L> = pack_params(&params);
+    let c = |f: fn(&Control<f64>) -> f64| pack::<L>(n, |l| f(&setups[l].control));
     let ctl = Control {
         step_s: c(|c| c.step_s),
         max_steps: c(|c| c.max_steps),
@@ -153,83 +222,45 @@ pub fn run_group(setups: &[Setup], isa: Isa) -> Vec<CaseOutputs> {
         settle_steps: c(|c| c.settle_steps),
         energy_tolerance: c(|c| c.energy_tolerance),
     };
-    let mut y: Vec<W> = (0..topo.state_len())
-        .map(|i| W::from_fn(|l| setups[l.min(last)].y0[i]))
+    let mut y: Vec<L> = (0..topo.state_len())
+        .map(|i| pack(n, |l| setups[l].y0[i]))
         .collect();
     let mut ws = Workspace::new(topo);
     let mut track = Track::new(topo, &p, &y);
-    run_dispatch(isa, topo, &p, &ctl, &mut y, &mut ws, &mut track);
-    (0..setups.len())
+    run(topo, &p, &ctl, &mut y, &mut ws, &mut track, &mut NoObserver);
+    let lanes = |v: &[L]| -> Vec<[f64; LANES]> { v.iter().map(|w| w.to_array()).collect() };
+    let one = |w: L| w.to_array();
+    let (y, slip, slip_s, accel) = (
+        lanes(&y),
+        lanes(&track.max_slip_lading_m),
+        lanes(&track.max_slip_on_support_m),
+        lanes(&track.peak_accel_m_s2),
+    );
+    let (status, steps, rest) = (one(track.status), one(track.steps), one(track.rest_steps));
+    let (travel, force, e0, res) = (
+        one(track.max_gear_travel_m),
+        one(track.peak_coupler_force_n),
+        one(track.initial_energy_j),
+        one(track.energy_residual_j),
+    );
+    (0..n)
         .map(|l| {
-            let lane = |v: &Vec<W>| v.iter().map(|w| w.lane(l)).collect::<Vec<f64>>();
+            let col = |v: &[[f64; LANES]]| v.iter().map(|a| a[l]).collect::<Vec<f64>>();
             let t = Track {
-                status: track.status.lane(l),
-                steps: track.steps.lane(l),
-                rest_steps: track.rest_steps.lane(l),
-                max_slip_lading_m: lane(&track.max_slip_lading_m),
-                max_slip_on_support_m: lane(&track.max_slip_on_support_m),
-                max_gear_travel_m: track.max_gear_travel_m.lane(l),
-                peak_coupler_force_n: track.peak_coupler_force_n.lane(l),
-                peak_accel_m_s2: lane(&track.peak_accel_m_s2),
-                initial_energy_j: track.initial_energy_j.lane(l),
-                energy_residual_j: track.energy_residual_j.lane(l),
+                status: status[l],
+                steps: steps[l],
+                rest_steps: rest[l],
+                max_slip_lading_m: col(&slip),
+                max_slip_on_support_m: col(&slip_s),
+                max_gear_travel_m: travel[l],
+                peak_coupler_force_n: force[l],
+                peak_accel_m_s2: col(&accel),
+                initial_energy_j: e0[l],
+                energy_residual_j: res[l],
             };
-            CaseOutputs::from_track(topo, &t, &lane(&y), setups[l].control.step_s)
+            CaseOutputs::from_track(topo, &t, &col(&y), setups[l].control.step_s)
         })
         .collect()
-}
-
-fn run_dispatch(
-    isa: Isa,
-    topo: &Topology,
-    p: &Params<W>,
-    ctl: &Control<W>,
-    y: &mut [W],
-    ws: &mut Workspace<W>,
-    track: &mut Track<W>,
-) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        match isa {
-            // SAFETY: the CPU supports the features (checked by `Isa::detect`; a caller asking for
-            // an ISA explicitly is checked again here).
-            Isa::Avx512 if std::is_x86_feature_detected!("avx512f") => {
-                return unsafe { run_avx512(topo, p, ctl, y, ws, track) };
-            }
-            Isa::Avx2 if std::is_x86_feature_detected!("avx2") => {
-                return unsafe { run_avx2(topo, p, ctl, y, ws, track) };
-            }
-            _ => {}
-        }
-    }
-    let _ = isa;
-    run(topo, p, ctl, y, ws, track, &mut NoObserver);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,avx")]
-unsafe fn run_avx512(
-    topo: &Topology,
-    p: &Params<W>,
-    ctl: &Control<W>,
-    y: &mut [W],
-    ws: &mut Workspace<W>,
-    track: &mut Track<W>,
-) {
-    run(topo, p, ctl, y, ws, track, &mut NoObserver);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,avx")]
-unsafe fn run_avx2(
-    topo: &Topology,
-    p: &Params<W>,
-    ctl: &Control<W>,
-    y: &mut [W],
-    ws: &mut Workspace<W>,
-    track: &mut Track<W>,
-) {
-    run(topo, p, ctl, y, ws, track, &mut NoObserver);
 }
 
 /// Evaluates `n` cases: `make(i)` builds case `i` (called once per case, when its group starts),

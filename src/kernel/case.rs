@@ -133,7 +133,11 @@ pub fn run<L: Lane, O: Observer<L>>(
         observe_maxima(topo, y, &ws.k1, &c, running, track);
 
         // Stopping rule on y_n.
-        let finite = L::sum(y).is_finite();
+        let mut sum = zero;
+        for &v in y.iter() {
+            sum = sum + v;
+        }
+        let finite = sum.is_finite();
         let mut at_rest = L::and(c.travel_m.le(zero), c.closing_speed_m_s.le(zero));
         for (j, &s) in topo.support.iter().enumerate() {
             let dv = y[topo.v(s)] - y[topo.v(FIRST_LADING + j)];

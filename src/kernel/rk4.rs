@@ -38,6 +38,14 @@ impl<L: Lane> Workspace<L> {
     }
 }
 
+/// A stage's input state: `out[i] = y[i] + a k[i]`.
+#[inline(always)]
+fn axpy<L: Lane>(out: &mut [L], y: &[L], a: L, k: &[L]) {
+    for ((o, &yi), &ki) in out.iter_mut().zip(y).zip(k) {
+        *o = yi + a * ki;
+    }
+}
+
 /// Evaluates `K1 = f(y)` into `ws.k1` (and the contact forces into `ws.contact_force_n`).
 #[inline(always)]
 pub fn first_stage<L: Lane>(
@@ -62,13 +70,17 @@ pub fn finish_step<L: Lane>(
 ) {
     let half_h = h_s * L::splat(0.5);
     let sixth_h = h_s / L::splat(6.0);
-    L::axpy(&mut ws.stage, y, half_h, &ws.k1);
+    axpy(&mut ws.stage, y, half_h, &ws.k1);
     derivatives(topo, p, &ws.stage, &mut ws.k2, &mut ws.scratch_force_n);
-    L::axpy(&mut ws.stage, y, half_h, &ws.k2);
+    axpy(&mut ws.stage, y, half_h, &ws.k2);
     derivatives(topo, p, &ws.stage, &mut ws.k3, &mut ws.scratch_force_n);
-    L::axpy(&mut ws.stage, y, h_s, &ws.k3);
+    axpy(&mut ws.stage, y, h_s, &ws.k3);
     derivatives(topo, p, &ws.stage, &mut ws.k4, &mut ws.scratch_force_n);
-    L::rk4_update(y, [&ws.k1, &ws.k2, &ws.k3, &ws.k4], sixth_h, active);
+    let two = L::splat(2.0);
+    for (i, yi) in y.iter_mut().enumerate() {
+        let incr = ws.k1[i] + two * ws.k2[i] + two * ws.k3[i] + ws.k4[i];
+        *yi = L::select(active, *yi + sixth_h * incr, *yi);
+    }
 }
 
 /// One full RK4 step (seed eq. 4.5) in the active lanes; returns the coupler at the step's start.

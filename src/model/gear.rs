@@ -4,7 +4,7 @@
 //! the closing speed of the cars (`Δv = ẋ_L − ẋ_c`, eq. 4.3). Out: the force in the coupler line.
 //! The law of one case is a [`GearLaw`]: two polynomials in normalised travel `ξ = Δx / x_ref`
 //! (loading and unloading branch, already collapsed from the speed-dependent fit in
-//! [`crate::fit`] at the case's impact speed), evaluated in Horner form with no table search.
+//! [`crate::fit`] at the case's impact speed), evaluated as polynomials (Estrin's scheme) with no table search.
 //!
 //! Piecewise behaviour, all written as branch-free selects:
 //! - `Δx <= 0`: gap open, no force;
@@ -45,14 +45,22 @@ pub struct GearLaw<L> {
     pub inv_switching_speed_s_per_m: L,
 }
 
-/// `Σ c_j ξ^j` by Horner's rule.
+/// `Σ c_j ξ^j` for the degree-8 branch polynomial, by Estrin's scheme: the same value as
+/// Horner's rule up to rounding, but a dependency chain of about 7 operations instead of 16,
+/// which matters because the gear force sits on the critical path of every RK4 stage.
 #[inline(always)]
-pub fn horner<L: Lane>(coeffs: &[L; GEAR_COEFFS], xi: L) -> L {
-    let mut acc = coeffs[GEAR_DEGREE];
-    for j in (0..GEAR_DEGREE).rev() {
-        acc = acc * xi + coeffs[j];
-    }
-    acc
+pub fn poly<L: Lane>(c: &[L; GEAR_COEFFS], x: L) -> L {
+    const { assert!(GEAR_DEGREE == 8, "poly is written out for degree 8") };
+    let x2 = x * x;
+    let x4 = x2 * x2;
+    let x8 = x4 * x4;
+    let p01 = c[0] + c[1] * x;
+    let p23 = c[2] + c[3] * x;
+    let p45 = c[4] + c[5] * x;
+    let p67 = c[6] + c[7] * x;
+    let p03 = p01 + p23 * x2;
+    let p47 = p45 + p67 * x2;
+    (p03 + p47 * x4) + c[8] * x8
 }
 
 /// Coupler force (N, compressive positive) for one gear's travel and the cars' closing speed.
@@ -64,8 +72,8 @@ pub fn gear_force<L: Lane>(law: &GearLaw<L>, travel_m: L, closing_speed_m_s: L) 
     let xi = travel_m * law.inv_travel_ref_per_m;
     let xi_in = xi.clamp(zero, one);
     let beyond = xi - xi_in;
-    let load = horner(&law.load_n, xi_in) + law.load_end_slope_n * beyond;
-    let unload = horner(&law.unload_n, xi_in) + law.unload_end_slope_n * beyond;
+    let load = poly(&law.load_n, xi_in) + law.load_end_slope_n * beyond;
+    let unload = poly(&law.unload_n, xi_in) + law.unload_end_slope_n * beyond;
     let s = (closing_speed_m_s * law.inv_switching_speed_s_per_m).clamp(-one, one);
     let w = half + half * s;
     let solid = law.solid_stiffness_n_per_m * (travel_m - law.solid_travel_m).max(zero);

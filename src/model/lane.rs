@@ -45,35 +45,6 @@ pub trait Lane:
     /// Lane-wise "is finite".
     fn is_finite(self) -> Self::Mask;
 
-    /// `out[i] = y[i] + a * k[i]` over equal-length slices (an RK4 stage).
-    #[inline(always)]
-    fn axpy(out: &mut [Self], y: &[Self], a: Self, k: &[Self]) {
-        for ((o, &yi), &ki) in out.iter_mut().zip(y).zip(k) {
-            *o = yi + a * ki;
-        }
-    }
-
-    /// The RK4 update (seed eq. 4.5) `y[i] += h/6 (k1 + 2 k2 + 2 k3 + k4)[i]`, only in the lanes
-    /// where `active` is set; the others keep their bits.
-    #[inline(always)]
-    fn rk4_update(y: &mut [Self], k: [&[Self]; 4], sixth_h: Self, active: Self::Mask) {
-        let two = Self::splat(2.0);
-        for (i, yi) in y.iter_mut().enumerate() {
-            let incr = k[0][i] + two * k[1][i] + two * k[2][i] + k[3][i];
-            *yi = Self::select(active, *yi + sixth_h * incr, *yi);
-        }
-    }
-
-    /// The sum of a slice, left to right.
-    #[inline(always)]
-    fn sum(v: &[Self]) -> Self {
-        let mut acc = Self::splat(0.0);
-        for &x in v {
-            acc = acc + x;
-        }
-        acc
-    }
-
     /// Clamp to `[lo, hi]` (branch-free).
     #[inline(always)]
     fn clamp(self, lo: Self, hi: Self) -> Self {

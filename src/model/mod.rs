@@ -7,6 +7,8 @@
 pub mod contact;
 pub mod gear;
 pub mod lane;
+#[cfg(target_arch = "x86_64")]
+pub mod simd_x86;
 pub mod system;
 pub mod wide;
 

@@ -1,10 +1,11 @@
-//! A fixed-width vector of `f64` lanes, one impact case per lane: the lockstep lane type.
+//! A fixed-width array of `f64` lanes, one impact case per lane: the portable lockstep lane type,
+//! used by the batch kernel on targets other than x86-64 (which has [`super::simd_x86`]).
 //!
 //! Every operation is written lane by lane over an array, `#[inline(always)]`, with exactly the
-//! scalar operation of [`Lane for f64`](super::lane::Lane) in each lane; LLVM turns the loops into
-//! SIMD instructions of whatever width the enclosing function is compiled for (AVX-512, AVX2 or
-//! SSE2, see [`crate::kernel::batch`]). No fused multiply-add is formed (Rust never contracts
-//! `a * b + c`), so every lane gives the scalar path's bits.
+//! scalar operation of [`Lane for f64`](super::lane::Lane) in each lane. No fused multiply-add is
+//! formed (Rust never contracts `a * b + c`), so every lane gives the scalar path's bits. LLVM may
+//! vectorise loops over slices of these across the slice rather than along each array, which is
+//! why x86-64 uses explicit intrinsics instead.
 
 #![allow(clippy::needless_range_loop)] // indexed lane loops are what LLVM vectorises
 
@@ -78,75 +79,9 @@ impl<const N: usize> Neg for Wide<N> {
     }
 }
 
-/// The lanes of a slice of vectors as one flat slice of `f64`.
-#[inline(always)]
-fn flat<const N: usize>(v: &[Wide<N>]) -> &[f64] {
-    const {
-        assert!(
-            core::mem::size_of::<Wide<N>>() == 8 * N,
-            "Wide<N> must have no padding"
-        )
-    };
-    // SAFETY: Wide<N> is repr(C) over [f64; N] with no padding (asserted), so a slice of them is
-    // a slice of f64 of N times the length.
-    unsafe { core::slice::from_raw_parts(v.as_ptr().cast::<f64>(), v.len() * N) }
-}
-
-#[inline(always)]
-fn flat_mut<const N: usize>(v: &mut [Wide<N>]) -> &mut [f64] {
-    const {
-        assert!(
-            core::mem::size_of::<Wide<N>>() == 8 * N,
-            "Wide<N> must have no padding"
-        )
-    };
-    // SAFETY: as in `flat`.
-    unsafe { core::slice::from_raw_parts_mut(v.as_mut_ptr().cast::<f64>(), v.len() * N) }
-}
-
 impl<const N: usize> Lane for Wide<N> {
     type Mask = WideMask<N>;
     const WIDTH: usize = N;
-
-    /// Over the flat lanes, so that LLVM vectorises along contiguous memory (a loop over the
-    /// vectors themselves gets vectorised across vectors, with gathers).
-    #[inline(always)]
-    fn axpy(out: &mut [Self], y: &[Self], a: Self, k: &[Self]) {
-        let n = out.len().min(y.len()).min(k.len()) * N;
-        let (o, y, k) = (&mut flat_mut(out)[..n], &flat(y)[..n], &flat(k)[..n]);
-        for ((o, y), k) in o
-            .chunks_exact_mut(N)
-            .zip(y.chunks_exact(N))
-            .zip(k.chunks_exact(N))
-        {
-            for i in 0..N {
-                o[i] = y[i] + a.0[i] * k[i];
-            }
-        }
-    }
-
-    /// Over the flat lanes, as [`Lane::axpy`] here.
-    #[inline(always)]
-    fn rk4_update(y: &mut [Self], k: [&[Self]; 4], sixth_h: Self, active: WideMask<N>) {
-        let n = y.len() * N;
-        let y = flat_mut(y);
-        let (k1, k2, k3, k4) = (
-            &flat(k[0])[..n],
-            &flat(k[1])[..n],
-            &flat(k[2])[..n],
-            &flat(k[3])[..n],
-        );
-        for (c, yc) in y.chunks_exact_mut(N).enumerate() {
-            let base = c * N;
-            for i in 0..N {
-                let j = base + i;
-                let incr = k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j];
-                let new = yc[i] + sixth_h.0[i] * incr;
-                let m = active.0[i];
-                yc[i] = f64::from_bits((new.to_bits() & m) | (yc[i].to_bits() & !m));
-            }
-        }
-    }
 
     #[inline(always)]
     fn splat(value: f64) -> Self {
