@@ -15,7 +15,7 @@ pub struct StepResult {
 }
 
 /// Default step sizes tried, coarse to fine (s).
-pub const DEFAULT_STEPS_S: [f64; 9] = [2e-4, 1e-4, 5e-5, 4e-5, 2e-5, 1e-5, 5e-6, 2e-6, 1.5e-6];
+pub const DEFAULT_STEPS_S: [f64; 10] = [1e-3, 5e-4, 2e-4, 1e-4, 5e-5, 2e-5, 1e-5, 5e-6, 3e-6, 2e-6];
 
 /// Runs `study` at `reference_step_s` and at each of `steps_s`.
 pub fn study_steps(

@@ -1,0 +1,192 @@
+//! Counts the floating-point operations of one case-step (one RK4 step of one case, with its
+//! tracking and stopping rule) on the seed's double stack, by running the real step loop with a
+//! lane type that counts every operation it performs.
+//!
+//! Run: `cargo bench --bench flops`. Counted per lane: `+ − × ÷` (flops proper), `min`/`max`,
+//! `abs`/`neg`, comparisons and selects (reported separately: they are SIMD instructions too,
+//! but not floating-point arithmetic).
+
+use railimpact::fit::GearFit;
+use railimpact::kernel::{run, setup, Control, NoObserver, Track, Workspace};
+use railimpact::model::gear::GearLaw;
+use railimpact::model::system::Params;
+use railimpact::model::Lane;
+use railimpact::study::load_study;
+use std::cell::Cell;
+use std::ops::{Add, Div, Mul, Neg, Sub};
+use std::path::Path;
+
+thread_local! {
+    static COUNTS: [Cell<u64>; 6] = Default::default();
+}
+const ARITH: usize = 0;
+const DIV: usize = 1;
+const MINMAX: usize = 2;
+const SIGN: usize = 3;
+const CMP: usize = 4;
+const SELECT: usize = 5;
+
+fn tick(k: usize) {
+    COUNTS.with(|c| c[k].set(c[k].get() + 1));
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct C(f64);
+
+impl Add for C {
+    type Output = C;
+    fn add(self, o: C) -> C {
+        tick(ARITH);
+        C(self.0 + o.0)
+    }
+}
+impl Sub for C {
+    type Output = C;
+    fn sub(self, o: C) -> C {
+        tick(ARITH);
+        C(self.0 - o.0)
+    }
+}
+impl Mul for C {
+    type Output = C;
+    fn mul(self, o: C) -> C {
+        tick(ARITH);
+        C(self.0 * o.0)
+    }
+}
+impl Div for C {
+    type Output = C;
+    fn div(self, o: C) -> C {
+        tick(DIV);
+        C(self.0 / o.0)
+    }
+}
+impl Neg for C {
+    type Output = C;
+    fn neg(self) -> C {
+        tick(SIGN);
+        C(-self.0)
+    }
+}
+
+impl Lane for C {
+    type Mask = bool;
+    const WIDTH: usize = 1;
+    fn splat(v: f64) -> C {
+        C(v)
+    }
+    fn min(self, o: C) -> C {
+        tick(MINMAX);
+        C(Lane::min(self.0, o.0))
+    }
+    fn max(self, o: C) -> C {
+        tick(MINMAX);
+        C(Lane::max(self.0, o.0))
+    }
+    fn abs(self) -> C {
+        tick(SIGN);
+        C(self.0.abs())
+    }
+    fn gt(self, o: C) -> bool {
+        tick(CMP);
+        self.0 > o.0
+    }
+    fn le(self, o: C) -> bool {
+        tick(CMP);
+        self.0 <= o.0
+    }
+    fn select(m: bool, a: C, b: C) -> C {
+        tick(SELECT);
+        if m {
+            a
+        } else {
+            b
+        }
+    }
+    fn and(a: bool, b: bool) -> bool {
+        a & b
+    }
+    fn or(a: bool, b: bool) -> bool {
+        a | b
+    }
+    fn not(a: bool) -> bool {
+        !a
+    }
+    fn any(a: bool) -> bool {
+        a
+    }
+    fn is_finite(self) -> bool {
+        tick(CMP);
+        self.0.is_finite()
+    }
+}
+
+fn lift(v: &[f64]) -> Vec<C> {
+    v.iter().map(|&x| C(x)).collect()
+}
+
+fn main() {
+    let study = load_study(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/paper_case1.toml"),
+        &[],
+    )
+    .expect("study");
+    let fit = GearFit::fit(&study.draft_gear.loops, "mt2").expect("fit");
+    let s = setup(&study, &fit);
+    let (p, g) = (&s.params, &s.params.gear);
+    let gear = GearLaw {
+        inv_travel_ref_per_m: C(g.inv_travel_ref_per_m),
+        load_n: g.load_n.map(C),
+        unload_n: g.unload_n.map(C),
+        load_end_slope_n: C(g.load_end_slope_n),
+        unload_end_slope_n: C(g.unload_end_slope_n),
+        solid_travel_m: C(g.solid_travel_m),
+        solid_stiffness_n_per_m: C(g.solid_stiffness_n_per_m),
+        inv_switching_speed_s_per_m: C(g.inv_switching_speed_s_per_m),
+    };
+    let pc = Params {
+        mass_kg: lift(&p.mass_kg),
+        inv_mass_per_kg: lift(&p.inv_mass_per_kg),
+        friction_capacity_n: lift(&p.friction_capacity_n),
+        contact_k_n_per_m: lift(&p.contact_k_n_per_m),
+        contact_c_n_s_per_m: lift(&p.contact_c_n_s_per_m),
+        link_k_n_per_m: lift(&p.link_k_n_per_m),
+        link_c_n_s_per_m: lift(&p.link_c_n_s_per_m),
+        inv_v0_s_per_m: C(p.inv_v0_s_per_m),
+        gear,
+    };
+    let c = &s.control;
+    let ctl = Control {
+        step_s: C(c.step_s),
+        max_steps: C(c.max_steps),
+        rest_speed_m_s: C(c.rest_speed_m_s),
+        settle_steps: C(c.settle_steps),
+        energy_tolerance: C(c.energy_tolerance),
+    };
+    let mut y = lift(&s.y0);
+    let mut ws = Workspace::new(&s.topology);
+    let mut track = Track::new(&s.topology, &pc, &y);
+    COUNTS.with(|c| c.iter().for_each(|x| x.set(0)));
+    run(
+        &s.topology,
+        &pc,
+        &ctl,
+        &mut y,
+        &mut ws,
+        &mut track,
+        &mut NoObserver,
+    );
+    let steps = track.steps.0;
+    let counts: Vec<f64> = COUNTS.with(|c| c.iter().map(|x| x.get() as f64 / steps).collect());
+    let flops = counts[ARITH] + counts[DIV];
+    println!("paper case 1 at 7 km/h, {} steps; per case-step:", steps);
+    println!(
+        "  add/sub/mul: {:.1}, div: {:.2}  -> {:.1} flops",
+        counts[ARITH], counts[DIV], flops
+    );
+    println!(
+        "  min/max: {:.1}, abs/neg: {:.1}, compare: {:.1}, select: {:.1}",
+        counts[MINMAX], counts[SIGN], counts[CMP], counts[SELECT]
+    );
+    println!("  all lane operations: {:.1}", counts.iter().sum::<f64>());
+}
