@@ -47,6 +47,12 @@ pub enum InputError {
     },
     #[error("{file}: {reason}")]
     BadTable { file: String, reason: String },
+    #[error("{file}: key `{key}` {reason}")]
+    BadDistribution {
+        file: String,
+        key: String,
+        reason: String,
+    },
     #[error("--set {arg}: {reason}")]
     BadOverride { arg: String, reason: String },
 }

@@ -5,6 +5,8 @@
 //! before any case runs; [`CaseTable::setup`] then builds case `i`'s kernel input. Later
 //! samplers (distributions, Latin hypercube, Saltelli designs) produce the same table.
 
+pub mod dist;
+
 use crate::error::InputError;
 use crate::fit::GearFit;
 use crate::kernel::{setup, Setup};

@@ -9,6 +9,7 @@
 pub mod curves;
 pub mod params;
 mod parse;
+pub mod random;
 mod reader;
 
 pub use curves::{GearLoop, GearLoops};
@@ -96,6 +97,12 @@ pub struct Study {
     pub links: Vec<Link>,
     pub draft_gear: DraftGear,
     pub solver: Solver,
+    /// Parameters given as distributions, in file order (their nominal value is the mean).
+    pub random: Vec<random::RandomInput>,
+    /// How the random inputs are sampled.
+    pub sampling: random::Sampling,
+    /// Thresholds of interest by per-case output name (`[thresholds]`).
+    pub thresholds: Vec<(String, Vec<f64>)>,
 }
 
 impl Study {

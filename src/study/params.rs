@@ -42,6 +42,36 @@ pub struct Param {
     pub value: f64,
 }
 
+/// The values parameter `id` may take: `[lo, hi]`, `lo` excluded when `lo_open`.
+pub fn range(id: ParamId) -> crate::sampling::dist::Support {
+    use crate::sampling::dist::Support;
+    use ParamId::*;
+    let inf = f64::INFINITY;
+    match id {
+        StrikingMass | StruckMass | LadingMass(_) => Support {
+            lo: 0.0,
+            lo_open: true,
+            hi: inf,
+        },
+        StrikingSpeed | LadingMu(_) | LadingK(_) | LadingC(_) | LinkK(_) | LinkC(_)
+        | SettleTime => Support {
+            lo: 0.0,
+            lo_open: false,
+            hi: inf,
+        },
+        StruckSpeed => Support {
+            lo: -inf,
+            lo_open: false,
+            hi: inf,
+        },
+        _ => Support {
+            lo: 0.0,
+            lo_open: true,
+            hi: inf,
+        },
+    }
+}
+
 /// The valid range of a parameter, as the reason a value fails.
 fn check(id: ParamId, v: f64) -> Option<&'static str> {
     use ParamId::*;

@@ -50,8 +50,10 @@ pub fn parse_study(
     for arg in overrides {
         overridden.insert(apply_override(&mut table, arg)?);
     }
+    let extracted = super::random::extract(&mut table, file, &overridden)?;
     let root = Reader::new(file, "", &table, &overridden);
-    let study = read_root(&root, dir)?;
+    let mut study = read_root(&root, dir)?;
+    super::random::attach(&mut study, extracted, &overridden)?;
     Ok(study)
 }
 
@@ -100,8 +102,16 @@ pub fn apply_override(table: &mut Table, arg: &str) -> Result<String, InputError
         let here = parts[..=depth].join(".");
         // Only the top-level sections may be created by an override; a lading or a link named
         // in NAME must exist in the file.
-        let creatable =
-            depth == 0 && ["striking_car", "struck_car", "draft_gear", "solver"].contains(part);
+        let creatable = depth == 0
+            && [
+                "striking_car",
+                "struck_car",
+                "draft_gear",
+                "solver",
+                "sampling",
+                "thresholds",
+            ]
+            .contains(part);
         if !current.contains_key(*part) {
             if !creatable {
                 return Err(bad(format!("the study has no table `{here}`")));
@@ -177,6 +187,9 @@ fn read_root(root: &Reader, dir: &Path) -> Result<Study, InputError> {
         links,
         draft_gear,
         solver,
+        random: Vec::new(),
+        sampling: Default::default(),
+        thresholds: Vec::new(),
     })
 }
 

@@ -1,0 +1,285 @@
+//! The uncertain part of a study: parameters given as distributions (inline tables with a `dist`
+//! key anywhere a number may stand), the `[sampling]` section (method, rank correlations) and the
+//! `[thresholds]` of interest. Read from the raw TOML before the deterministic part is validated:
+//! each distribution is replaced by its mean, which becomes the parameter's nominal value.
+
+use super::params::range;
+use super::{ParamId, Study};
+use crate::error::InputError;
+use crate::sampling::dist::Dist;
+use std::collections::BTreeSet;
+use toml::{Table, Value};
+
+/// A parameter drawn from a distribution.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RandomInput {
+    pub name: String,
+    pub id: ParamId,
+    pub dist: Dist,
+}
+
+/// How the random inputs are sampled.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Sampling {
+    pub latin_hypercube: bool,
+    /// Spearman rank correlations between random inputs `(i, j, ρ_s)`, indices into
+    /// [`Study::random`].
+    pub correlations: Vec<(usize, usize, f64)>,
+}
+
+/// Distributions found in the raw table, by dotted name, before the study is validated.
+pub struct Extracted {
+    pub dists: Vec<(String, Dist)>,
+    pub sampling: Option<Table>,
+    pub thresholds: Option<Table>,
+}
+
+fn label(file: &str, overridden: &BTreeSet<String>, name: &str) -> String {
+    if overridden
+        .iter()
+        .any(|o| name == o || name.starts_with(&format!("{o}.")))
+    {
+        format!("{file} (--set)")
+    } else {
+        file.to_string()
+    }
+}
+
+/// Takes the distributions, `[sampling]` and `[thresholds]` out of `table`, leaving each
+/// distribution's mean in its place.
+pub fn extract(
+    table: &mut Table,
+    file: &str,
+    overridden: &BTreeSet<String>,
+) -> Result<Extracted, InputError> {
+    let sampling = match table.remove("sampling") {
+        None => None,
+        Some(Value::Table(t)) => Some(t),
+        Some(v) => return Err(bad(file, "sampling", &v, "must be a table")),
+    };
+    let thresholds = match table.remove("thresholds") {
+        None => None,
+        Some(Value::Table(t)) => Some(t),
+        Some(v) => return Err(bad(file, "thresholds", &v, "must be a table")),
+    };
+    let mut dists = Vec::new();
+    walk(table, "", file, overridden, &mut dists)?;
+    Ok(Extracted {
+        dists,
+        sampling,
+        thresholds,
+    })
+}
+
+fn bad(file: &str, key: &str, v: &Value, reason: &str) -> InputError {
+    InputError::BadValue {
+        file: file.to_string(),
+        key: key.to_string(),
+        value: v.to_string(),
+        reason: reason.to_string(),
+    }
+}
+
+fn walk(
+    t: &mut Table,
+    prefix: &str,
+    file: &str,
+    ov: &BTreeSet<String>,
+    out: &mut Vec<(String, Dist)>,
+) -> Result<(), InputError> {
+    for (k, v) in t.iter_mut() {
+        let path = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        if let Value::Table(sub) = v {
+            if sub.contains_key("dist") {
+                let dist =
+                    Dist::parse(sub).map_err(|(key, reason)| InputError::BadDistribution {
+                        file: label(file, ov, &path),
+                        key: format!("{path}.{key}"),
+                        reason,
+                    })?;
+                *v = Value::Float(dist.mean());
+                out.push((path, dist));
+            } else {
+                walk(sub, &path, file, ov, out)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Checks the extracted parts against the validated study and stores them in it.
+pub fn attach(
+    study: &mut Study,
+    ex: Extracted,
+    overridden: &BTreeSet<String>,
+) -> Result<(), InputError> {
+    let file = study.file.clone();
+    for (name, dist) in ex.dists {
+        let lab = label(&file, overridden, &name);
+        let id = study
+            .param_id(&name)
+            .ok_or_else(|| InputError::BadDistribution {
+                file: lab.clone(),
+                key: name.clone(),
+                reason: "is not a numeric parameter of this study (see `railimpact params`)".into(),
+            })?;
+        let (need, have) = (range(id), dist.support());
+        let below = have.lo < need.lo || (have.lo == need.lo && need.lo_open && !have.lo_open);
+        if below || have.hi > need.hi {
+            let bound = if need.lo_open {
+                format!("> {}", need.lo)
+            } else {
+                format!(">= {}", need.lo)
+            };
+            return Err(InputError::BadDistribution {
+                file: lab,
+                key: name,
+                reason: format!(
+                    "= {}: can produce values outside the parameter's range (must be {bound}); use a bounded or positive distribution (truncnormal, lognormal, uniform, ...)",
+                    dist.describe()
+                ),
+            });
+        }
+        study.random.push(RandomInput { name, id, dist });
+    }
+    if let Some(t) = ex.sampling {
+        study.sampling = read_sampling(&t, study, &file)?;
+    }
+    if let Some(t) = ex.thresholds {
+        study.thresholds = read_thresholds(&t, &file)?;
+    }
+    Ok(())
+}
+
+fn read_sampling(t: &Table, study: &Study, file: &str) -> Result<Sampling, InputError> {
+    let mut s = Sampling::default();
+    for (k, v) in t {
+        match (k.as_str(), v) {
+            ("method", Value::String(m)) if m == "random" => s.latin_hypercube = false,
+            ("method", Value::String(m)) if m == "latin_hypercube" => s.latin_hypercube = true,
+            ("method", v) => {
+                return Err(bad(
+                    file,
+                    "sampling.method",
+                    v,
+                    "must be \"random\" or \"latin_hypercube\"",
+                ))
+            }
+            ("correlation", Value::Array(items)) => {
+                for (n, item) in items.iter().enumerate() {
+                    let key = format!("sampling.correlation[{n}]");
+                    let Value::Table(c) = item else {
+                        return Err(bad(file, &key, item, "must be a table"));
+                    };
+                    if let Some(extra) = c.keys().find(|k| *k != "between" && *k != "spearman") {
+                        return Err(InputError::Unknown {
+                            file: file.into(),
+                            key: format!("{key}.{extra}"),
+                            hint: " (known: between, spearman)".into(),
+                        });
+                    }
+                    let between = c.get("between").and_then(Value::as_array);
+                    let names: Option<Vec<&str>> =
+                        between.map(|a| a.iter().filter_map(Value::as_str).collect());
+                    let idx = |name: &str| study.random.iter().position(|r| r.name == name);
+                    let pair = match names.as_deref() {
+                        Some([a, b]) if a != b => idx(a).zip(idx(b)),
+                        _ => None,
+                    };
+                    let Some((i, j)) = pair else {
+                        let v = c
+                            .get("between")
+                            .cloned()
+                            .unwrap_or(Value::String("(missing)".into()));
+                        return Err(bad(
+                            file,
+                            &format!("{key}.between"),
+                            &v,
+                            "must name two different random inputs",
+                        ));
+                    };
+                    let rho = match c.get("spearman") {
+                        Some(Value::Float(x)) => *x,
+                        Some(Value::Integer(x)) => *x as f64,
+                        _ => f64::NAN,
+                    };
+                    if !(rho.abs() < 1.0) {
+                        let v = c
+                            .get("spearman")
+                            .cloned()
+                            .unwrap_or(Value::String("(missing)".into()));
+                        return Err(bad(
+                            file,
+                            &format!("{key}.spearman"),
+                            &v,
+                            "must be a number in (-1, 1)",
+                        ));
+                    }
+                    if s.correlations
+                        .iter()
+                        .any(|&(a, b, _)| (a, b) == (i, j) || (a, b) == (j, i))
+                    {
+                        return Err(bad(
+                            file,
+                            &format!("{key}.between"),
+                            &c["between"],
+                            "this pair is correlated twice",
+                        ));
+                    }
+                    s.correlations.push((i, j, rho));
+                }
+            }
+            ("correlation", v) => {
+                return Err(bad(
+                    file,
+                    "sampling.correlation",
+                    v,
+                    "must be an array of tables",
+                ))
+            }
+            (other, _) => {
+                return Err(InputError::Unknown {
+                    file: file.into(),
+                    key: format!("sampling.{other}"),
+                    hint: " (known: method, correlation)".into(),
+                })
+            }
+        }
+    }
+    Ok(s)
+}
+
+/// Thresholds by output name; the names are checked against the outputs by the Monte Carlo run.
+fn read_thresholds(t: &Table, file: &str) -> Result<Vec<(String, Vec<f64>)>, InputError> {
+    let mut out = Vec::new();
+    for (k, v) in t {
+        let key = format!("thresholds.{k}");
+        let values: Option<Vec<f64>> = match v {
+            Value::Array(a) => a
+                .iter()
+                .map(|x| x.as_float().or(x.as_integer().map(|i| i as f64)))
+                .collect(),
+            Value::Float(x) => Some(vec![*x]),
+            Value::Integer(i) => Some(vec![*i as f64]),
+            _ => None,
+        };
+        match values {
+            Some(vals) if !vals.is_empty() && vals.iter().all(|x| x.is_finite()) => {
+                out.push((k.clone(), vals))
+            }
+            _ => {
+                return Err(bad(
+                    file,
+                    &key,
+                    v,
+                    "must be a number or a non-empty array of finite numbers",
+                ))
+            }
+        }
+    }
+    Ok(out)
+}
