@@ -126,11 +126,8 @@ fn lift(v: &[f64]) -> Vec<C> {
 }
 
 fn main() {
-    let study = load_study(
-        &Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/paper_case1.toml"),
-        &[],
-    )
-    .expect("study");
+    let study =
+        load_study(&Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/paper_case1.toml"), &[]).expect("study");
     let fit = GearFit::fit(&study.draft_gear.loops, "mt2").expect("fit");
     let s = setup(&study, &fit);
     let (p, g) = (&s.params, &s.params.gear);
@@ -167,23 +164,12 @@ fn main() {
     let mut ws = Workspace::new(&s.topology);
     let mut track = Track::new(&s.topology, &pc, &y);
     COUNTS.with(|c| c.iter().for_each(|x| x.set(0)));
-    run(
-        &s.topology,
-        &pc,
-        &ctl,
-        &mut y,
-        &mut ws,
-        &mut track,
-        &mut NoObserver,
-    );
+    run(&s.topology, &pc, &ctl, &mut y, &mut ws, &mut track, &mut NoObserver);
     let steps = track.steps.0;
     let counts: Vec<f64> = COUNTS.with(|c| c.iter().map(|x| x.get() as f64 / steps).collect());
     let flops = counts[ARITH] + counts[DIV];
     println!("paper case 1 at 7 km/h, {} steps; per case-step:", steps);
-    println!(
-        "  add/sub/mul: {:.1}, div: {:.2}  -> {:.1} flops",
-        counts[ARITH], counts[DIV], flops
-    );
+    println!("  add/sub/mul: {:.1}, div: {:.2}  -> {:.1} flops", counts[ARITH], counts[DIV], flops);
     println!(
         "  min/max: {:.1}, abs/neg: {:.1}, compare: {:.1}, select: {:.1}",
         counts[MINMAX], counts[SIGN], counts[CMP], counts[SELECT]

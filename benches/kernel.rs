@@ -14,11 +14,8 @@ use std::path::Path;
 use std::time::Duration;
 
 fn study(settle_time_s: Option<f64>) -> (Study, GearFit) {
-    let mut s = load_study(
-        &Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/paper_case1.toml"),
-        &[],
-    )
-    .expect("study");
+    let mut s =
+        load_study(&Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/paper_case1.toml"), &[]).expect("study");
     if let Some(t) = settle_time_s {
         s.solver.settle_time_s = t;
     }
@@ -28,20 +25,12 @@ fn study(settle_time_s: Option<f64>) -> (Study, GearFit) {
 
 /// `n` impact speeds over 4–9 km/h, shuffled (a fixed permutation) so that neighbours differ.
 fn speeds(s: &Study, n: usize) -> CaseTable {
-    let v: Vec<f64> = (0..n)
-        .map(|i| 4.0 + 5.0 * ((i * 37) % n) as f64 / n as f64)
-        .collect();
+    let v: Vec<f64> = (0..n).map(|i| 4.0 + 5.0 * ((i * 37) % n) as f64 / n as f64).collect();
     CaseTable::new(s, vec!["striking_car.speed_kmh".into()], vec![v], "bench").expect("valid")
 }
 
 fn eval(s: &Study, fit: &GearFit, t: &CaseTable, opts: &BatchOptions) -> Vec<CaseOutputs> {
-    evaluate(
-        t.len(),
-        |i| t.setup(s, fit, i),
-        |i| t.columns[0][i],
-        opts,
-        |_| {},
-    )
+    evaluate(t.len(), |i| t.setup(s, fit, i), |i| t.columns[0][i], opts, |_| {})
 }
 
 fn case_steps(out: &[CaseOutputs]) -> u64 {
@@ -51,69 +40,38 @@ fn case_steps(out: &[CaseOutputs]) -> u64 {
 fn bench(c: &mut Criterion) {
     let (s, fit) = study(None);
     let t = speeds(&s, 64);
-    let one = |kernel, sort| BatchOptions {
-        kernel,
-        threads: Some(1),
-        sort_by_key: sort,
-        ..Default::default()
-    };
+    let one = |kernel, sort| BatchOptions { kernel, threads: Some(1), sort_by_key: sort, ..Default::default() };
     let steps = case_steps(&eval(&s, &fit, &t, &one(Kernel::Scalar, true)));
 
     let mut g = c.benchmark_group("one_core");
-    g.sample_size(10)
-        .warm_up_time(Duration::from_secs(1))
-        .measurement_time(Duration::from_secs(8));
+    g.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(8));
     g.throughput(Throughput::Elements(steps));
-    g.bench_function("scalar", |b| {
-        b.iter(|| black_box(eval(&s, &fit, &t, &one(Kernel::Scalar, true))))
-    });
-    g.bench_function("lanes", |b| {
-        b.iter(|| black_box(eval(&s, &fit, &t, &one(Kernel::Lanes, true))))
-    });
+    g.bench_function("scalar", |b| b.iter(|| black_box(eval(&s, &fit, &t, &one(Kernel::Scalar, true)))));
+    g.bench_function("lanes", |b| b.iter(|| black_box(eval(&s, &fit, &t, &one(Kernel::Lanes, true)))));
     g.finish();
 
     let t2 = speeds(&s, 1024);
     let steps2 = case_steps(&eval(&s, &fit, &t2, &one(Kernel::Lanes, true)));
     let mut g = c.benchmark_group("threads");
-    g.sample_size(10)
-        .warm_up_time(Duration::from_secs(1))
-        .measurement_time(Duration::from_secs(8));
+    g.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(8));
     g.throughput(Throughput::Elements(steps2));
     for threads in [1, 2] {
-        let opts = BatchOptions {
-            threads: Some(threads),
-            ..Default::default()
-        };
-        g.bench_function(format!("lanes_{threads}_threads"), |b| {
-            b.iter(|| black_box(eval(&s, &fit, &t2, &opts)))
-        });
+        let opts = BatchOptions { threads: Some(threads), ..Default::default() };
+        g.bench_function(format!("lanes_{threads}_threads"), |b| b.iter(|| black_box(eval(&s, &fit, &t2, &opts))));
     }
     g.finish();
 
     // Grouping: the same 64 shuffled cases, grouped in case order or sorted by impact speed.
     // Throughput counts the steps the cases need; a group runs until its longest lane ends.
     let mut g = c.benchmark_group("grouping");
-    g.sample_size(10)
-        .warm_up_time(Duration::from_secs(1))
-        .measurement_time(Duration::from_secs(8));
+    g.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(8));
     g.throughput(Throughput::Elements(steps));
-    g.bench_function("lanes_sorted_by_speed", |b| {
-        b.iter(|| black_box(eval(&s, &fit, &t, &one(Kernel::Lanes, true))))
-    });
-    g.bench_function("lanes_in_case_order", |b| {
-        b.iter(|| black_box(eval(&s, &fit, &t, &one(Kernel::Lanes, false))))
-    });
+    g.bench_function("lanes_sorted_by_speed", |b| b.iter(|| black_box(eval(&s, &fit, &t, &one(Kernel::Lanes, true)))));
+    g.bench_function("lanes_in_case_order", |b| b.iter(|| black_box(eval(&s, &fit, &t, &one(Kernel::Lanes, false)))));
     // Early exit: without it every case runs to t_end = 2 s (a settle window longer than t_end).
     let (s_no_exit, fit_no_exit) = study(Some(10.0));
     g.bench_function("lanes_no_early_exit", |b| {
-        b.iter(|| {
-            black_box(eval(
-                &s_no_exit,
-                &fit_no_exit,
-                &t,
-                &one(Kernel::Lanes, true),
-            ))
-        })
+        b.iter(|| black_box(eval(&s_no_exit, &fit_no_exit, &t, &one(Kernel::Lanes, true))))
     });
     g.finish();
 }

@@ -17,28 +17,121 @@ use std::io::IsTerminal;
 use std::path::Path;
 use std::time::Instant;
 
-fn fit_of(study: &Study) -> anyhow::Result<GearFit> {
-    let g = &study.draft_gear;
-    Ok(GearFit::fit(
-        &g.loops,
-        &g.curves_path.display().to_string(),
-    )?)
+fn progress_bar(n: usize, quiet: bool) -> ProgressBar {
+    if quiet || !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let b = ProgressBar::with_draw_target(Some(n as u64), ProgressDrawTarget::stderr());
+    b.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} cases  {elapsed} (eta {eta})").expect("template"));
+    b
 }
 
-pub fn simulate(
-    path: &Path,
-    set: &[String],
-    trace: Option<&Path>,
-    json: bool,
-) -> anyhow::Result<()> {
+fn input_error(arg: &str, reason: &str) -> anyhow::Error {
+    railimpact::InputError::BadOverride { arg: arg.to_string(), reason: reason.to_string() }.into()
+}
+
+/// Arguments of `railimpact run`.
+pub struct RunArgs {
+    pub study: std::path::PathBuf,
+    pub samples: usize,
+    pub seed: u64,
+    pub threads: Option<usize>,
+    pub out: Option<std::path::PathBuf>,
+    pub shard: Option<String>,
+    pub target_cov: Option<f64>,
+    pub threshold: Vec<String>,
+    pub level: f64,
+    pub set: Vec<String>,
+    pub quiet: bool,
+}
+
+pub fn run(a: RunArgs) -> anyhow::Result<()> {
+    let study = load_study(&a.study, &a.set)?;
+    let shard = match &a.shard {
+        None => None,
+        Some(text) => {
+            let parsed = text
+                .split_once('/')
+                .and_then(|(k, m)| Some((k.trim().parse::<usize>().ok()?, m.trim().parse::<usize>().ok()?)));
+            match parsed {
+                Some((k, m)) if k >= 1 && k <= m => Some((k, m)),
+                _ => return Err(input_error(&format!("--shard {text}"), "must be K/M with 1 <= K <= M")),
+            }
+        }
+    };
+    if !(a.level > 0.0 && a.level < 1.0) {
+        return Err(input_error(&format!("--level {}", a.level), "must lie in (0, 1)"));
+    }
+    if let Some(c) = a.target_cov {
+        if !(c > 0.0 && c.is_finite()) {
+            return Err(input_error(&format!("--target-cov {c}"), "must be > 0"));
+        }
+    }
+    if a.threads == Some(0) {
+        return Err(input_error("--threads 0", "must be >= 1"));
+    }
+    let mut extra = Vec::new();
+    for t in &a.threshold {
+        let parsed = t
+            .split_once('=')
+            .and_then(|(n, v)| Some((n.trim().to_string(), v.trim().parse::<f64>().ok().filter(|v| v.is_finite())?)));
+        match parsed {
+            Some(p) => extra.push(p),
+            None => return Err(input_error(&format!("--threshold {t}"), "must be NAME=VALUE with a finite number")),
+        }
+    }
+    let out = a.out.clone().unwrap_or_else(|| {
+        let stem = a.study.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "run".into());
+        std::path::PathBuf::from("results/mc").join(stem)
+    });
+    let opts = railimpact::mc::McOptions {
+        samples: a.samples,
+        seed: a.seed,
+        shard,
+        target_cov: a.target_cov,
+        level: a.level,
+        extra_thresholds: extra,
+        batch: BatchOptions { threads: a.threads, ..Default::default() },
+    };
+    let bar = progress_bar(a.samples, a.quiet);
+    let result = railimpact::mc::run(&study, &opts, &|k| bar.inc(k as u64))?;
+    bar.finish_and_clear();
+    railimpact::mc::write_run(&out, &result)?;
+    if !a.quiet {
+        let f = &result.facts;
+        eprintln!(
+            "{} cases in {:.2} s: {:.1} cases/s, {:.3e} case-steps/s; wrote {}/{{cases,exceedance,fragility}}.parquet, run.json, summary.md",
+            result.cases.rows(),
+            f.wall_time_s,
+            result.cases.rows() as f64 / f.wall_time_s,
+            f.case_steps as f64 / f.wall_time_s,
+            out.display()
+        );
+    }
+    Ok(())
+}
+
+pub fn merge(dirs: &[std::path::PathBuf], out: &Path) -> anyhow::Result<()> {
+    let refs: Vec<&Path> = dirs.iter().map(|d| d.as_path()).collect();
+    let merged = railimpact::mc::merge(&refs)?;
+    railimpact::mc::write_run(out, &merged)?;
+    eprintln!("merged {} shards, {} cases, into {}", dirs.len(), merged.cases.rows(), out.display());
+    Ok(())
+}
+
+fn fit_of(study: &Study) -> anyhow::Result<GearFit> {
+    let g = &study.draft_gear;
+    Ok(GearFit::fit(&g.loops, &g.curves_path.display().to_string())?)
+}
+
+pub fn simulate(path: &Path, set: &[String], trace: Option<&Path>, json: bool) -> anyhow::Result<()> {
     let study = load_study(path, set)?;
     let fit = fit_of(&study)?;
     let s = setup(&study, &fit);
     let outputs = match trace {
         Some(file) => {
             let sv = &study.solver;
-            let mut rec =
-                TraceRecorder::new(&s.topology, sv.step_s, sv.output_interval_s, sv.t_end_s);
+            let mut rec = TraceRecorder::new(&s.topology, sv.step_s, sv.output_interval_s, sv.t_end_s);
             let (outputs, _) = simulate_with(&s, &mut rec);
             write_table(file, &rec.into_table()).context("writing the trace")?;
             outputs
@@ -49,19 +142,14 @@ pub fn simulate(
     if json {
         let mut m = serde_json::Map::new();
         for (k, v) in &cols {
-            let n = serde_json::Number::from_f64(*v)
-                .map_or(serde_json::Value::Null, serde_json::Value::Number);
+            let n = serde_json::Number::from_f64(*v).map_or(serde_json::Value::Null, serde_json::Value::Number);
             m.insert(k.clone(), n);
         }
         m.insert("status".into(), outputs.status.as_str().into());
         println!("{}", serde_json::Value::Object(m));
         return Ok(());
     }
-    let title = if study.title.is_empty() {
-        String::new()
-    } else {
-        format!(" ({})", study.title)
-    };
+    let title = if study.title.is_empty() { String::new() } else { format!(" ({})", study.title) };
     println!("study: {}{title}", study.file);
     println!(
         "impact speed {:.3} km/h; draft-gear loop at {:.3} km/h (tested {:.1}-{:.1} km/h); \
@@ -96,20 +184,13 @@ pub fn params(path: &Path, set: &[String], json: bool) -> anyhow::Result<()> {
     let study = load_study(path, set)?;
     let params = study.params();
     if json {
-        let v: Vec<serde_json::Value> = params
-            .iter()
-            .map(|p| serde_json::json!({ "name": p.name, "value": p.value, "unit": p.unit }))
-            .collect();
+        let v: Vec<serde_json::Value> =
+            params.iter().map(|p| serde_json::json!({ "name": p.name, "value": p.value, "unit": p.unit })).collect();
         println!("{}", serde_json::Value::Array(v));
     } else {
         let width = params.iter().map(|p| p.name.len()).max().unwrap_or(4);
         for p in &params {
-            println!(
-                "{:<width$}  {:<14}  {}",
-                p.name,
-                format!("{}", p.value),
-                p.unit
-            );
+            println!("{:<width$}  {:<14}  {}", p.name, format!("{}", p.value), p.unit);
         }
     }
     Ok(())
@@ -129,23 +210,12 @@ pub fn eval(
     let (names, columns) = read_cases(cases)?;
     let table = CaseTable::new(&study, names, columns, &cases.display().to_string())?;
     if threads == Some(0) {
-        return Err(railimpact::InputError::BadOverride {
-            arg: "--threads 0".into(),
-            reason: "must be >= 1".into(),
-        }
-        .into());
+        return Err(
+            railimpact::InputError::BadOverride { arg: "--threads 0".into(), reason: "must be >= 1".into() }.into()
+        );
     }
     let n = table.len();
-    let bar = if quiet || !std::io::stderr().is_terminal() {
-        ProgressBar::hidden()
-    } else {
-        let b = ProgressBar::with_draw_target(Some(n as u64), ProgressDrawTarget::stderr());
-        b.set_style(
-            ProgressStyle::with_template("{bar:40} {pos}/{len} cases  {elapsed} (eta {eta})")
-                .expect("template"),
-        );
-        b
-    };
+    let bar = progress_bar(n, quiet);
     let opts = BatchOptions {
         kernel: match kernel {
             KernelArg::Lanes => Kernel::Lanes,
@@ -157,13 +227,7 @@ pub fn eval(
     // Group lanes by impact speed: cases of similar length end together.
     let key = |i: usize| table.study(&study, i).striking_car.speed_m_s;
     let started = Instant::now();
-    let outputs = evaluate(
-        n,
-        |i| table.setup(&study, &fit, i),
-        key,
-        &opts,
-        |k| bar.inc(k as u64),
-    );
+    let outputs = evaluate(n, |i| table.setup(&study, &fit, i), key, &opts, |k| bar.inc(k as u64));
     let seconds = started.elapsed().as_secs_f64();
     bar.finish_and_clear();
     write_table(out, &outputs_table(&table.names, &table.columns, &outputs))?;
@@ -194,21 +258,14 @@ pub fn convergence(
 ) -> anyhow::Result<()> {
     let study = load_study(path, set)?;
     let fit = fit_of(&study)?;
-    let steps: Vec<f64> = DEFAULT_STEPS_S
-        .iter()
-        .copied()
-        .filter(|&h| h > reference_step_s)
-        .collect();
+    let steps: Vec<f64> = DEFAULT_STEPS_S.iter().copied().filter(|&h| h > reference_step_s).collect();
     let (reference, results) = study_steps(&study, &fit, reference_step_s, &steps);
     println!(
         "reference h = {reference_step_s:e} s: status {}, slips {:?} m",
         reference.status.as_str(),
         reference.slip_lading_m
     );
-    println!(
-        "{:>10}  {:>16}  {:>12}  status",
-        "step_s", "max_slip_err_mm", "steps"
-    );
+    println!("{:>10}  {:>16}  {:>12}  status", "step_s", "max_slip_err_mm", "steps");
     for r in &results {
         println!(
             "{:>10.2e}  {:>16.6}  {:>12}  {}",
@@ -228,27 +285,10 @@ pub fn convergence(
     }
     if let Some(file) = out {
         let mut t = Table::default();
-        t.push(
-            "step_s",
-            Column::F64(results.iter().map(|r| r.step_s).collect()),
-        );
-        t.push(
-            "max_slip_error_m",
-            Column::F64(results.iter().map(|r| r.max_slip_error_m).collect()),
-        );
-        t.push(
-            "steps",
-            Column::U64(results.iter().map(|r| r.outputs.steps).collect()),
-        );
-        t.push(
-            "status",
-            Column::Str(
-                results
-                    .iter()
-                    .map(|r| r.outputs.status.as_str().to_string())
-                    .collect(),
-            ),
-        );
+        t.push("step_s", Column::F64(results.iter().map(|r| r.step_s).collect()));
+        t.push("max_slip_error_m", Column::F64(results.iter().map(|r| r.max_slip_error_m).collect()));
+        t.push("steps", Column::U64(results.iter().map(|r| r.outputs.steps).collect()));
+        t.push("status", Column::Str(results.iter().map(|r| r.outputs.status.as_str().to_string()).collect()));
         write_table(file, &t)?;
     }
     Ok(())

@@ -30,13 +30,7 @@ pub fn study_steps(
         simulate(&setup(&s, fit))
     };
     let reference = at(reference_step_s);
-    let slips = |o: &CaseOutputs| -> Vec<f64> {
-        o.slip_lading_m
-            .iter()
-            .chain(&o.slip_on_support_m)
-            .copied()
-            .collect()
-    };
+    let slips = |o: &CaseOutputs| -> Vec<f64> { o.slip_lading_m.iter().chain(&o.slip_on_support_m).copied().collect() };
     let ref_slips = slips(&reference);
     let results = steps_s
         .iter()
@@ -46,15 +40,8 @@ pub fn study_steps(
                 .iter()
                 .zip(&ref_slips)
                 .map(|(a, b)| (a - b).abs())
-                .fold(
-                    0.0,
-                    |m: f64, e| if e.is_nan() { f64::INFINITY } else { m.max(e) },
-                );
-            StepResult {
-                step_s: h,
-                outputs,
-                max_slip_error_m,
-            }
+                .fold(0.0, |m: f64, e| if e.is_nan() { f64::INFINITY } else { m.max(e) });
+            StepResult { step_s: h, outputs, max_slip_error_m }
         })
         .collect();
     (reference, results)

@@ -17,42 +17,17 @@ pub enum InputError {
     #[error("{file}: missing required key `{key}`")]
     Missing { file: String, key: String },
     #[error("{file}: unknown key `{key}`{hint}")]
-    Unknown {
-        file: String,
-        key: String,
-        hint: String,
-    },
+    Unknown { file: String, key: String, hint: String },
     #[error("{file}: key `{key}` = {value}: {reason}")]
-    BadValue {
-        file: String,
-        key: String,
-        value: String,
-        reason: String,
-    },
+    BadValue { file: String, key: String, value: String, reason: String },
     #[error("{file}: line {line}, column `{column}` = {value}: {reason}")]
-    BadCell {
-        file: String,
-        line: usize,
-        column: String,
-        value: String,
-        reason: String,
-    },
+    BadCell { file: String, line: usize, column: String, value: String, reason: String },
     #[error("{file}: row {row}, column `{column}` = {value}: {reason}")]
-    BadRow {
-        file: String,
-        row: usize,
-        column: String,
-        value: String,
-        reason: String,
-    },
+    BadRow { file: String, row: usize, column: String, value: String, reason: String },
     #[error("{file}: {reason}")]
     BadTable { file: String, reason: String },
     #[error("{file}: key `{key}` {reason}")]
-    BadDistribution {
-        file: String,
-        key: String,
-        reason: String,
-    },
+    BadDistribution { file: String, key: String, reason: String },
     #[error("--set {arg}: {reason}")]
     BadOverride { arg: String, reason: String },
 }
@@ -63,10 +38,7 @@ pub enum Error {
     #[error(transparent)]
     Input(#[from] InputError),
     #[error("{path}: {source}")]
-    Io {
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    Io { path: PathBuf, source: std::io::Error },
     #[error("{path}: {reason}")]
     Output { path: PathBuf, reason: String },
 }

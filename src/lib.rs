@@ -13,9 +13,12 @@ pub mod error;
 pub mod fit;
 pub mod io;
 pub mod kernel;
+pub mod mc;
 pub mod model;
 pub mod paper;
+pub mod report;
 pub mod sampling;
+pub mod stats;
 pub mod study;
 
 pub use error::{Error, InputError, Result};

@@ -81,6 +81,45 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Monte Carlo: sample the study's random inputs, evaluate, estimate exceedance probabilities.
+    Run {
+        study: PathBuf,
+        /// Number of cases (the most, with --target-cov).
+        #[arg(long)]
+        samples: usize,
+        /// Seed of the per-case random streams.
+        #[arg(long)]
+        seed: u64,
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Output folder (default: results/mc/<study name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Run only shard K of M (a contiguous block of case ids), e.g. --shard 2/8.
+        #[arg(long, value_name = "K/M")]
+        shard: Option<String>,
+        /// Sample in chunks until the smallest requested probability has this coefficient of variation.
+        #[arg(long)]
+        target_cov: Option<f64>,
+        /// Add a threshold, e.g. --threshold slip_lading_2_m=0.25 (repeatable).
+        #[arg(long = "threshold", value_name = "NAME=VALUE")]
+        threshold: Vec<String>,
+        /// Confidence level of the intervals.
+        #[arg(long, default_value_t = 0.95)]
+        level: f64,
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<String>,
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Combine the shard folders of one run into the outputs of the unsharded run.
+    Merge {
+        /// The shard folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Step-size study: slip error against h, measured against a fine reference run.
     Convergence {
         study: PathBuf,
@@ -101,37 +140,36 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Simulate {
-            study,
-            set,
-            trace,
-            json,
-        } => commands::simulate(&study, &set, trace.as_deref(), json),
+        Command::Simulate { study, set, trace, json } => commands::simulate(&study, &set, trace.as_deref(), json),
         Command::Paper { out, studies } => commands::paper(&out, &studies),
         Command::Params { study, set, json } => commands::params(&study, &set, json),
-        Command::Eval {
-            study,
-            cases,
-            out,
-            set,
-            kernel,
-            threads,
-            quiet,
-        } => commands::eval(&study, &cases, &out, &set, kernel, threads, quiet),
-        Command::Convergence {
-            study,
-            set,
-            reference_step_s,
-            tolerance_mm,
-            out,
-        } => commands::convergence(&study, &set, reference_step_s, tolerance_mm, out.as_deref()),
+        Command::Eval { study, cases, out, set, kernel, threads, quiet } => {
+            commands::eval(&study, &cases, &out, &set, kernel, threads, quiet)
+        }
+        Command::Run { study, samples, seed, threads, out, shard, target_cov, threshold, level, set, quiet } => {
+            commands::run(commands::RunArgs {
+                study,
+                samples,
+                seed,
+                threads,
+                out,
+                shard,
+                target_cov,
+                threshold,
+                level,
+                set,
+                quiet,
+            })
+        }
+        Command::Merge { dirs, out } => commands::merge(&dirs, &out),
+        Command::Convergence { study, set, reference_step_s, tolerance_mm, out } => {
+            commands::convergence(&study, &set, reference_step_s, tolerance_mm, out.as_deref())
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            let input = e
-                .downcast_ref::<railimpact::Error>()
-                .is_some_and(railimpact::Error::is_input)
+            let input = e.downcast_ref::<railimpact::Error>().is_some_and(railimpact::Error::is_input)
                 || e.downcast_ref::<railimpact::InputError>().is_some();
             eprintln!("error: {}", format!("{e:#}").replace('\n', " "));
             ExitCode::from(if input { 2 } else { 1 })

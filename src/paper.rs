@@ -43,7 +43,8 @@ pub fn load_cases(studies_dir: &Path) -> Result<Vec<(String, Study)>> {
         .map(|case| {
             let path = studies_dir.join(format!("paper_{case}.toml"));
             let study = load_study(&path, &[])?;
-            let double_stack = study.ladings.len() == 2 && study.ladings[0].support == 1 && study.ladings[1].support == 2;
+            let double_stack =
+                study.ladings.len() == 2 && study.ladings[0].support == 1 && study.ladings[1].support == 2;
             if !double_stack {
                 return Err(InputError::BadTable {
                     file: study.file.clone(),
@@ -60,16 +61,9 @@ pub fn load_cases(studies_dir: &Path) -> Result<Vec<(String, Study)>> {
 pub fn run(cases: &[(String, Study)]) -> Result<Vec<PaperRow>> {
     let fits: Vec<GearFit> = cases
         .iter()
-        .map(|(_, s)| {
-            GearFit::fit(
-                &s.draft_gear.loops,
-                &s.draft_gear.curves_path.display().to_string(),
-            )
-        })
+        .map(|(_, s)| GearFit::fit(&s.draft_gear.loops, &s.draft_gear.curves_path.display().to_string()))
         .collect::<Result<_, _>>()?;
-    let jobs: Vec<(usize, f64)> = (0..cases.len())
-        .flat_map(|c| SPEEDS_KMH.iter().map(move |&v| (c, v)))
-        .collect();
+    let jobs: Vec<(usize, f64)> = (0..cases.len()).flat_map(|c| SPEEDS_KMH.iter().map(move |&v| (c, v))).collect();
     Ok(jobs
         .par_iter()
         .map(|&(c, v)| {
@@ -77,11 +71,7 @@ pub fn run(cases: &[(String, Study)]) -> Result<Vec<PaperRow>> {
             study.striking_car.speed_m_s = v * KMH;
             study.draft_gear.loop_speed_m_s = Some(v * KMH);
             let outputs = simulate(&setup(&study, &fits[c]));
-            PaperRow {
-                case: cases[c].0.clone(),
-                v_impact_kmh: v,
-                outputs,
-            }
+            PaperRow { case: cases[c].0.clone(), v_impact_kmh: v, outputs }
         })
         .collect())
 }
@@ -90,28 +80,15 @@ pub fn run(cases: &[(String, Study)]) -> Result<Vec<PaperRow>> {
 pub fn table(rows: &[PaperRow]) -> Table {
     let mut t = Table::default();
     let f = |g: &dyn Fn(&PaperRow) -> f64| Column::F64(rows.iter().map(g).collect());
-    t.push(
-        "case",
-        Column::Str(rows.iter().map(|r| r.case.clone()).collect()),
-    );
+    t.push("case", Column::Str(rows.iter().map(|r| r.case.clone()).collect()));
     t.push("v_impact_kmh", f(&|r| r.v_impact_kmh));
     t.push("slip_lading_1_m", f(&|r| r.outputs.slip_lading_m[0]));
     t.push("slip_lading_2_m", f(&|r| r.outputs.slip_lading_m[1]));
     t.push("slip_between_m", f(&|r| r.slip_between_m()));
     t.push("max_gear_travel_m", f(&|r| r.outputs.max_gear_travel_m));
-    t.push(
-        "peak_coupler_force_n",
-        f(&|r| r.outputs.peak_coupler_force_n),
-    );
+    t.push("peak_coupler_force_n", f(&|r| r.outputs.peak_coupler_force_n));
     t.push("energy_residual_j", f(&|r| r.outputs.energy_residual_j));
-    t.push(
-        "status",
-        Column::Str(
-            rows.iter()
-                .map(|r| r.outputs.status.as_str().to_string())
-                .collect(),
-        ),
-    );
+    t.push("status", Column::Str(rows.iter().map(|r| r.outputs.status.as_str().to_string()).collect()));
     t
 }
 
@@ -140,34 +117,13 @@ pub fn markdown(rows: &[PaperRow]) -> String {
 pub fn residual_table(fit: &GearFit) -> Table {
     let r = &fit.residuals;
     let mut t = Table::default();
-    t.push(
-        "impact_speed_kmh",
-        Column::F64(r.iter().map(|b| b.impact_speed_m_s / KMH).collect()),
-    );
-    t.push(
-        "branch",
-        Column::Str(r.iter().map(|b| b.branch.to_string()).collect()),
-    );
-    t.push(
-        "points",
-        Column::U64(r.iter().map(|b| b.points as u64).collect()),
-    );
-    t.push(
-        "max_abs_residual_n",
-        Column::F64(r.iter().map(|b| b.max_abs_n).collect()),
-    );
-    t.push(
-        "rms_residual_n",
-        Column::F64(r.iter().map(|b| b.rms_n).collect()),
-    );
-    t.push(
-        "loop_peak_force_n",
-        Column::F64(r.iter().map(|b| b.loop_peak_force_n).collect()),
-    );
-    t.push(
-        "max_relative_residual",
-        Column::F64(r.iter().map(|b| b.max_relative()).collect()),
-    );
+    t.push("impact_speed_kmh", Column::F64(r.iter().map(|b| b.impact_speed_m_s / KMH).collect()));
+    t.push("branch", Column::Str(r.iter().map(|b| b.branch.to_string()).collect()));
+    t.push("points", Column::U64(r.iter().map(|b| b.points as u64).collect()));
+    t.push("max_abs_residual_n", Column::F64(r.iter().map(|b| b.max_abs_n).collect()));
+    t.push("rms_residual_n", Column::F64(r.iter().map(|b| b.rms_n).collect()));
+    t.push("loop_peak_force_n", Column::F64(r.iter().map(|b| b.loop_peak_force_n).collect()));
+    t.push("max_relative_residual", Column::F64(r.iter().map(|b| b.max_relative()).collect()));
     t
 }
 
@@ -177,11 +133,8 @@ pub fn write_outputs(out: &Path, cases: &[(String, Study)], rows: &[PaperRow]) -
     write_table(&out.join("paper_cases.csv"), &t)?;
     write_table(&out.join("paper_cases.parquet"), &t)?;
     write_atomic(&out.join("paper_cases.md"), markdown(rows).as_bytes())?;
-    let figures = [
-        ("figure6_case1.svg", "case1", "6"),
-        ("figure7_case2.svg", "case2", "7"),
-        ("figure8_case3.svg", "case3", "8"),
-    ];
+    let figures =
+        [("figure6_case1.svg", "case1", "6"), ("figure7_case2.svg", "case2", "7"), ("figure8_case3.svg", "case3", "8")];
     for (file, case, fig) in figures {
         let Some((_, study)) = cases.iter().find(|(c, _)| c == case) else {
             continue;
@@ -215,11 +168,7 @@ pub fn write_outputs(out: &Path, cases: &[(String, Study)], rows: &[PaperRow]) -
         let g = &study.draft_gear;
         let fit = GearFit::fit(&g.loops, &g.curves_path.display().to_string())?;
         write_table(&out.join("gear_fit_residuals.csv"), &residual_table(&fit))?;
-        write_svg(
-            &out.join("figure9_gear_loops.svg"),
-            &loop_panels(study, &fit),
-            2,
-        )?;
+        write_svg(&out.join("figure9_gear_loops.svg"), &loop_panels(study, &fit), 2)?;
     }
     Ok(())
 }
@@ -231,12 +180,7 @@ pub fn loop_panels(study: &Study, fit: &GearFit) -> Vec<Panel> {
         .loops
         .iter()
         .map(|lp| {
-            let law = fit.law(
-                lp.impact_speed_m_s,
-                g.solid_travel_m,
-                g.solid_stiffness_n_per_m,
-                g.switching_speed_m_s,
-            );
+            let law = fit.law(lp.impact_speed_m_s, g.solid_travel_m, g.solid_stiffness_n_per_m, g.switching_speed_m_s);
             let x_max = lp.peak_travel_m();
             let curve = |closing: f64| -> Vec<(f64, f64)> {
                 (1..=200)
@@ -252,26 +196,10 @@ pub fn loop_panels(study: &Study, fit: &GearFit) -> Vec<Panel> {
                 x_label: "draft gear travel (mm)".into(),
                 y_label: "force (kN)".into(),
                 series: vec![
-                    Series {
-                        name: "loading, fitted".into(),
-                        points: curve(1.0),
-                        style: Style::Line,
-                    },
-                    Series {
-                        name: "unloading, fitted".into(),
-                        points: curve(-1.0),
-                        style: Style::Line,
-                    },
-                    Series {
-                        name: "loading, table".into(),
-                        points: pts(&lp.load),
-                        style: Style::Points,
-                    },
-                    Series {
-                        name: "unloading, table".into(),
-                        points: pts(&lp.unload),
-                        style: Style::Points,
-                    },
+                    Series { name: "loading, fitted".into(), points: curve(1.0), style: Style::Line },
+                    Series { name: "unloading, fitted".into(), points: curve(-1.0), style: Style::Line },
+                    Series { name: "loading, table".into(), points: pts(&lp.load), style: Style::Points },
+                    Series { name: "unloading, table".into(), points: pts(&lp.unload), style: Style::Points },
                 ],
             }
         })

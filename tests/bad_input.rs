@@ -7,10 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 const STUDY: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/studies/paper_case1.toml");
-const CURVES: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/studies/data/mt2_draft_gear.csv"
-);
+const CURVES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/studies/data/mt2_draft_gear.csv");
 
 /// The text of the reference study.
 fn study() -> String {
@@ -24,11 +21,7 @@ fn curves() -> String {
 
 /// `text` with the single occurrence of `from` replaced by `to`.
 fn edit(text: &str, from: &str, to: &str) -> String {
-    assert_eq!(
-        text.matches(from).count(),
-        1,
-        "test setup: `{from}` must occur exactly once"
-    );
+    assert_eq!(text.matches(from).count(), 1, "test setup: `{from}` must occur exactly once");
     text.replacen(from, to, 1)
 }
 
@@ -42,8 +35,7 @@ impl Dir {
         let tmp = tempfile::tempdir().expect("temporary folder");
         std::fs::write(tmp.path().join("study.toml"), study_text).expect("write study");
         std::fs::create_dir(tmp.path().join("data")).expect("create data folder");
-        std::fs::write(tmp.path().join("data/mt2_draft_gear.csv"), curves_text)
-            .expect("write curves");
+        std::fs::write(tmp.path().join("data/mt2_draft_gear.csv"), curves_text).expect("write curves");
         Dir { tmp }
     }
 
@@ -97,19 +89,10 @@ fn bad(case: &str, study_text: &str, curves_text: &str, args: &[&str], needles: 
     assert_eq!(lines.len(), 1, "stderr must be one line; {context}");
     assert!(lines[0].starts_with("error:"), "{context}");
     for needle in needles {
-        assert!(
-            lines[0].contains(needle),
-            "stderr must name `{needle}`; {context}"
-        );
+        assert!(lines[0].contains(needle), "stderr must name `{needle}`; {context}");
     }
-    assert!(
-        stdout.is_empty(),
-        "stdout must be empty; {context}stdout:\n{stdout}"
-    );
-    assert!(
-        !dir.trace().exists(),
-        "the trace file was written; {context}"
-    );
+    assert!(stdout.is_empty(), "stdout must be empty; {context}stdout:\n{stdout}");
+    assert!(!dir.trace().exists(), "the trace file was written; {context}");
     assert_eq!(dir.listing(), before, "files were written; {context}");
 }
 
@@ -154,11 +137,7 @@ fn unknown_top_level_key() {
 #[test]
 fn unknown_key_in_table() {
     let s = edit(&study(), "mass_t = 92.5", "mass_t = 92.5\nmas_t = 92.5");
-    bad_study(
-        "striking_car.mas_t",
-        &s,
-        &["unknown key", "striking_car.mas_t"],
-    );
+    bad_study("striking_car.mas_t", &s, &["unknown key", "striking_car.mas_t"]);
 }
 
 #[test]
@@ -170,35 +149,19 @@ fn unknown_key_in_lading() {
 #[test]
 fn missing_striking_car_mass() {
     let s = edit(&study(), "mass_t = 92.5", "# mass_t removed");
-    bad_study(
-        "no striking_car.mass_t",
-        &s,
-        &["missing", "striking_car.mass_t"],
-    );
+    bad_study("no striking_car.mass_t", &s, &["missing", "striking_car.mass_t"]);
 }
 
 #[test]
 fn missing_draft_gear_curves() {
-    let s = edit(
-        &study(),
-        "curves = \"data/mt2_draft_gear.csv\"",
-        "# curves removed",
-    );
-    bad_study(
-        "no draft_gear.curves",
-        &s,
-        &["missing", "draft_gear.curves"],
-    );
+    let s = edit(&study(), "curves = \"data/mt2_draft_gear.csv\"", "# curves removed");
+    bad_study("no draft_gear.curves", &s, &["missing", "draft_gear.curves"]);
 }
 
 #[test]
 fn mass_of_wrong_type() {
     let s = edit(&study(), "mass_t = 92.5", "mass_t = \"heavy\"");
-    bad_study(
-        "mass_t = \"heavy\"",
-        &s,
-        &["striking_car.mass_t", "heavy", "number"],
-    );
+    bad_study("mass_t = \"heavy\"", &s, &["striking_car.mass_t", "heavy", "number"]);
 }
 
 // ---- values out of range ---------------------------------------------------------------------
@@ -207,11 +170,7 @@ fn mass_of_wrong_type() {
 fn striking_car_mass_not_positive() {
     for v in ["0", "0.0", "-92.5"] {
         let s = edit(&study(), "mass_t = 92.5", &format!("mass_t = {v}"));
-        bad_study(
-            &format!("striking_car.mass_t = {v}"),
-            &s,
-            &["striking_car.mass_t", "> 0"],
-        );
+        bad_study(&format!("striking_car.mass_t = {v}"), &s, &["striking_car.mass_t", "> 0"]);
     }
 }
 
@@ -219,28 +178,15 @@ fn striking_car_mass_not_positive() {
 fn struck_car_mass_not_positive() {
     for v in ["0", "-22.5"] {
         let s = edit(&study(), "mass_t = 22.5", &format!("mass_t = {v}"));
-        bad_study(
-            &format!("struck_car.mass_t = {v}"),
-            &s,
-            &["struck_car.mass_t", "> 0"],
-        );
+        bad_study(&format!("struck_car.mass_t = {v}"), &s, &["struck_car.mass_t", "> 0"]);
     }
 }
 
 #[test]
 fn lading_mass_not_positive() {
-    for (lading, v) in [
-        ("upper", "0"),
-        ("upper", "-1"),
-        ("lower", "0.0"),
-        ("lower", "-30.0"),
-    ] {
+    for (lading, v) in [("upper", "0"), ("upper", "-1"), ("lower", "0.0"), ("lower", "-30.0")] {
         let header = format!("[lading.{lading}]\n");
-        let s = edit(
-            &study(),
-            &format!("{header}mass_t = 30.0"),
-            &format!("{header}mass_t = {v}"),
-        );
+        let s = edit(&study(), &format!("{header}mass_t = 30.0"), &format!("{header}mass_t = {v}"));
         let key = format!("lading.{lading}.mass_t");
         bad_study(&format!("{key} = {v}"), &s, &[&key, "> 0"]);
     }
@@ -256,11 +202,7 @@ fn mu_negative() {
 fn mu_not_finite() {
     for v in ["nan", "inf", "-inf"] {
         let s = edit(&study(), "mu = 0.3", &format!("mu = {v}"));
-        bad_study(
-            &format!("lading.upper.mu = {v}"),
-            &s,
-            &["lading.upper.mu", "finite"],
-        );
+        bad_study(&format!("lading.upper.mu = {v}"), &s, &["lading.upper.mu", "finite"]);
     }
 }
 
@@ -268,23 +210,11 @@ fn mu_not_finite() {
 fn speed_not_finite() {
     for v in ["nan", "inf", "+inf"] {
         let s = edit(&study(), "speed_kmh = 7.0", &format!("speed_kmh = {v}"));
-        bad_study(
-            &format!("striking_car.speed_kmh = {v}"),
-            &s,
-            &["striking_car.speed_kmh", "finite"],
-        );
+        bad_study(&format!("striking_car.speed_kmh = {v}"), &s, &["striking_car.speed_kmh", "finite"]);
     }
     for v in ["nan", "-inf"] {
-        let s = edit(
-            &study(),
-            "mass_t = 22.5",
-            &format!("mass_t = 22.5\nspeed_kmh = {v}"),
-        );
-        bad_study(
-            &format!("struck_car.speed_kmh = {v}"),
-            &s,
-            &["struck_car.speed_kmh", "finite"],
-        );
+        let s = edit(&study(), "mass_t = 22.5", &format!("mass_t = 22.5\nspeed_kmh = {v}"));
+        bad_study(&format!("struck_car.speed_kmh = {v}"), &s, &["struck_car.speed_kmh", "finite"]);
     }
 }
 
@@ -292,22 +222,14 @@ fn speed_not_finite() {
 fn solver_step_not_positive() {
     for v in ["0", "0.0", "-1e-5"] {
         let s = edit(&study(), "step_s = 1e-5", &format!("step_s = {v}"));
-        bad_study(
-            &format!("solver.step_s = {v}"),
-            &s,
-            &["solver.step_s", "> 0"],
-        );
+        bad_study(&format!("solver.step_s = {v}"), &s, &["solver.step_s", "> 0"]);
     }
 }
 
 #[test]
 fn friction_switching_speed_not_positive() {
     for v in ["0", "-1e-3"] {
-        let s = edit(
-            &study(),
-            "friction_switching_speed_m_s = 1e-3",
-            &format!("friction_switching_speed_m_s = {v}"),
-        );
+        let s = edit(&study(), "friction_switching_speed_m_s = 1e-3", &format!("friction_switching_speed_m_s = {v}"));
         bad_study(
             &format!("solver.friction_switching_speed_m_s = {v}"),
             &s,
@@ -320,11 +242,7 @@ fn friction_switching_speed_not_positive() {
 fn t_end_not_positive() {
     for v in ["0", "-2.0"] {
         let s = edit(&study(), "t_end_s = 2.0", &format!("t_end_s = {v}"));
-        bad_study(
-            &format!("solver.t_end_s = {v}"),
-            &s,
-            &["solver.t_end_s", "> 0"],
-        );
+        bad_study(&format!("solver.t_end_s = {v}"), &s, &["solver.t_end_s", "> 0"]);
     }
 }
 
@@ -346,11 +264,7 @@ fn lading_on_missing_body() {
 fn ladings_in_a_circle() {
     // lower stands on upper, upper on lower.
     let s = edit(&study(), "on = \"struck_car\"", "on = \"upper\"");
-    bad_study(
-        "lower on upper on lower",
-        &s,
-        &["lading.lower.on", "circle"],
-    );
+    bad_study("lower on upper on lower", &s, &["lading.lower.on", "circle"]);
 }
 
 // ---- curve file ------------------------------------------------------------------------------
@@ -358,21 +272,13 @@ fn ladings_in_a_circle() {
 #[test]
 fn curve_file_missing() {
     let s = edit(&study(), "data/mt2_draft_gear.csv", "data/no_such_gear.csv");
-    bad_study(
-        "missing curve file",
-        &s,
-        &["draft_gear.curves", "no_such_gear.csv"],
-    );
+    bad_study("missing curve file", &s, &["draft_gear.curves", "no_such_gear.csv"]);
 }
 
 #[test]
 fn curve_file_bad_header() {
     let c = edit(&curves(), "travel_mm,force_kn", "travel_mm,force_n");
-    bad_curves(
-        "bad header",
-        &c,
-        &["mt2_draft_gear.csv", "header", "force_n"],
-    );
+    bad_curves("bad header", &c, &["mt2_draft_gear.csv", "header", "force_n"]);
 }
 
 #[test]
@@ -383,58 +289,30 @@ fn curve_file_empty() {
 #[test]
 fn curve_file_non_number_cell() {
     let c = edit(&curves(), "5.0,load,2.909,82.17", "5.0,load,2.9o9,82.17");
-    bad_curves(
-        "non-number travel",
-        &c,
-        &["mt2_draft_gear.csv", "line 4", "travel_mm", "2.9o9"],
-    );
+    bad_curves("non-number travel", &c, &["mt2_draft_gear.csv", "line 4", "travel_mm", "2.9o9"]);
     let c = edit(&curves(), "5.0,load,2.909,82.17", "5.0,load,2.909,");
-    bad_curves(
-        "empty force cell",
-        &c,
-        &["mt2_draft_gear.csv", "line 4", "force_kn"],
-    );
+    bad_curves("empty force cell", &c, &["mt2_draft_gear.csv", "line 4", "force_kn"]);
 }
 
 #[test]
 fn curve_file_wrong_field_count() {
-    let c = edit(
-        &curves(),
-        "5.0,load,2.909,82.17",
-        "5.0,load,2.909,82.17,1.0",
-    );
-    bad_curves(
-        "five fields",
-        &c,
-        &["mt2_draft_gear.csv", "line 4", "5 fields"],
-    );
+    let c = edit(&curves(), "5.0,load,2.909,82.17", "5.0,load,2.909,82.17,1.0");
+    bad_curves("five fields", &c, &["mt2_draft_gear.csv", "line 4", "5 fields"]);
     let c = edit(&curves(), "5.0,load,2.909,82.17", "5.0,load,2.909");
-    bad_curves(
-        "three fields",
-        &c,
-        &["mt2_draft_gear.csv", "line 4", "3 fields"],
-    );
+    bad_curves("three fields", &c, &["mt2_draft_gear.csv", "line 4", "3 fields"]);
 }
 
 #[test]
 fn curve_file_bad_branch() {
     let c = edit(&curves(), "5.0,load,0.1,80.0", "5.0,loading,0.1,80.0");
-    bad_curves(
-        "branch loading",
-        &c,
-        &["mt2_draft_gear.csv", "line 3", "branch", "loading"],
-    );
+    bad_curves("branch loading", &c, &["mt2_draft_gear.csv", "line 3", "branch", "loading"]);
 }
 
 #[test]
 fn curve_file_non_monotone() {
     // Force falls from 82.17 kN at 2.909 mm to 50 kN at 5.818 mm.
     let c = edit(&curves(), "5.0,load,5.818,93.35", "5.0,load,5.818,50.0");
-    bad_curves(
-        "force falls",
-        &c,
-        &["mt2_draft_gear.csv", "load", "monotone"],
-    );
+    bad_curves("force falls", &c, &["mt2_draft_gear.csv", "load", "monotone"]);
 }
 
 // ---- --set and TOML syntax -------------------------------------------------------------------
@@ -446,11 +324,7 @@ fn set_bad_value() {
         &["--set", "striking_car.mass_t=-1"],
         &["striking_car.mass_t", "--set", "> 0"],
     );
-    bad_args(
-        "--set lading.upper.mu=nan",
-        &["--set", "lading.upper.mu=nan"],
-        &["lading.upper.mu", "--set", "finite"],
-    );
+    bad_args("--set lading.upper.mu=nan", &["--set", "lading.upper.mu=nan"], &["lading.upper.mu", "--set", "finite"]);
     bad_args(
         "--set striking_car.mass_t=heavy",
         &["--set", "striking_car.mass_t=heavy"],
@@ -465,11 +339,7 @@ fn set_unknown_key() {
         &["--set", "striking_car.colour=1"],
         &["striking_car.colour", "--set", "unknown key"],
     );
-    bad_args(
-        "--set colour=1",
-        &["--set", "colour=1"],
-        &["`colour`", "--set", "unknown key"],
-    );
+    bad_args("--set colour=1", &["--set", "colour=1"], &["`colour`", "--set", "unknown key"]);
     bad_args(
         "--set lading.roof.mass_t=1",
         &["--set", "lading.roof.mass_t=1"],

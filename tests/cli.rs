@@ -35,13 +35,7 @@ fn studies() -> Vec<PathBuf> {
 
 #[test]
 fn simulate_json_has_every_documented_column() {
-    let o = run(&[
-        "simulate",
-        &study("paper_case1.toml"),
-        "--json",
-        "--set",
-        "striking_car.speed_kmh=6",
-    ]);
+    let o = run(&["simulate", &study("paper_case1.toml"), "--json", "--set", "striking_car.speed_kmh=6"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
     for key in [
@@ -59,22 +53,13 @@ fn simulate_json_has_every_documented_column() {
         "peak_accel_lading_2_m_s2",
         "energy_residual_j",
     ] {
-        assert!(
-            v[key].as_f64().is_some_and(f64::is_finite),
-            "{key}: {}",
-            v[key]
-        );
+        assert!(v[key].as_f64().is_some_and(f64::is_finite), "{key}: {}", v[key]);
     }
     assert_eq!(v["status"], "ok");
     // 6 km/h case 1: the paper command's row (results/paper/paper_cases.csv) to the last bit.
-    let csv = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("results/paper/paper_cases.csv"),
-    )
-    .unwrap();
-    let row = csv
-        .lines()
-        .find(|l| l.starts_with("case1,6,"))
-        .expect("case1 at 6 km/h");
+    let csv =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("results/paper/paper_cases.csv")).unwrap();
+    let row = csv.lines().find(|l| l.starts_with("case1,6,")).expect("case1 at 6 km/h");
     let slip1: f64 = row.split(',').nth(2).unwrap().parse().unwrap();
     assert_eq!(v["slip_lading_1_m"].as_f64().unwrap(), slip1);
 }
@@ -84,12 +69,7 @@ fn trace_is_written_as_parquet_and_csv_with_the_documented_columns() {
     let dir = tempfile::tempdir().unwrap();
     for ext in ["csv", "parquet"] {
         let file = dir.path().join(format!("trace.{ext}"));
-        let o = run(&[
-            "simulate",
-            &study("paper_case3.toml"),
-            "--trace",
-            file.to_str().unwrap(),
-        ]);
+        let o = run(&["simulate", &study("paper_case3.toml"), "--trace", file.to_str().unwrap()]);
         assert!(o.status.success(), "{}", stderr(&o));
         assert!(file.is_file());
         if ext == "csv" {
@@ -104,26 +84,19 @@ fn trace_is_written_as_parquet_and_csv_with_the_documented_columns() {
                 "gear_force_n",
                 "contact_force_lading_1_n",
             ] {
-                assert!(
-                    header.split(',').any(|c| c == col),
-                    "{col} missing from {header}"
-                );
+                assert!(header.split(',').any(|c| c == col), "{col} missing from {header}");
             }
             // Sampled every output_interval_s = 1 ms from t = 0 to the end (about 0.6 s).
             let rows = text.lines().count() - 1;
             assert!((400..2000).contains(&rows), "{rows} rows");
         } else {
             let f = std::fs::File::open(&file).unwrap();
-            let r =
-                parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(f).unwrap();
+            let r = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(f).unwrap();
             assert!(r.schema().field_with_name("gear_force_n").is_ok());
         }
     }
     // No temporary file is left beside the outputs.
-    let left: Vec<_> = std::fs::read_dir(dir.path())
-        .unwrap()
-        .map(|e| e.unwrap().file_name())
-        .collect();
+    let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert_eq!(left.len(), 2, "{left:?}");
 }
 
@@ -136,29 +109,19 @@ fn params_lists_every_parameter_of_every_study() {
         let list = v.as_array().expect("array");
         let names: Vec<&str> = list.iter().map(|p| p["name"].as_str().unwrap()).collect();
         let s = railimpact::study::load_study(&path, &[]).unwrap();
-        let mut expected = vec![
-            "striking_car.mass_t",
-            "striking_car.speed_kmh",
-            "struck_car.mass_t",
-            "struck_car.speed_kmh",
-        ];
+        let mut expected =
+            vec!["striking_car.mass_t", "striking_car.speed_kmh", "struck_car.mass_t", "struck_car.speed_kmh"];
         let lading: Vec<String> = s
             .ladings
             .iter()
-            .flat_map(|l| {
-                ["mass_t", "mu", "k_n_per_m", "c_n_s_per_m"]
-                    .map(|k| format!("lading.{}.{k}", l.name))
-            })
+            .flat_map(|l| ["mass_t", "mu", "k_n_per_m", "c_n_s_per_m"].map(|k| format!("lading.{}.{k}", l.name)))
             .collect();
         expected.extend(lading.iter().map(String::as_str));
         for n in expected {
             assert!(names.contains(&n), "{}: {n} not listed", path.display());
         }
         for p in list {
-            assert!(
-                p["value"].as_f64().is_some() && p["unit"].as_str().is_some(),
-                "{p}"
-            );
+            assert!(p["value"].as_f64().is_some() && p["unit"].as_str().is_some(), "{p}");
         }
         // Every listed name is accepted back as a case-table column and as --set.
         for p in list {
@@ -180,12 +143,7 @@ fn eval_lanes_and_scalar_agree_bit_for_bit_and_keep_the_input_columns() {
     let dir = tempfile::tempdir().unwrap();
     let mut csv = String::from("striking_car.speed_kmh,lading.upper.mu,lading.lower.mass_t\n");
     for i in 0..19 {
-        csv.push_str(&format!(
-            "{},{},{}\n",
-            4.0 + 0.27 * i as f64,
-            0.25 + 0.01 * i as f64,
-            25.0 + (i % 5) as f64
-        ));
+        csv.push_str(&format!("{},{},{}\n", 4.0 + 0.27 * i as f64, 0.25 + 0.01 * i as f64, 25.0 + (i % 5) as f64));
     }
     let cases = write(dir.path(), "cases.csv", &csv);
     let mut outs = Vec::new();
@@ -211,29 +169,17 @@ fn eval_lanes_and_scalar_agree_bit_for_bit_and_keep_the_input_columns() {
     assert_eq!(outs[0], outs[2], "2 threads vs 1");
     let header = outs[0].lines().next().unwrap();
     assert!(
-        header.starts_with(
-            "striking_car.speed_kmh,lading.upper.mu,lading.lower.mass_t,slip_lading_1_m"
-        ),
+        header.starts_with("striking_car.speed_kmh,lading.upper.mu,lading.lower.mass_t,slip_lading_1_m"),
         "{header}"
     );
     assert!(header.ends_with(",status"));
     assert_eq!(outs[0].lines().count(), 20);
     // Parquet output, read back.
     let pq = dir.path().join("out.parquet");
-    let o = run(&[
-        "eval",
-        &study("paper_case1.toml"),
-        "--cases",
-        &cases,
-        "--out",
-        pq.to_str().unwrap(),
-        "--quiet",
-    ]);
+    let o = run(&["eval", &study("paper_case1.toml"), "--cases", &cases, "--out", pq.to_str().unwrap(), "--quiet"]);
     assert!(o.status.success() && o.stderr.is_empty(), "{}", stderr(&o));
-    let r = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(
-        std::fs::File::open(&pq).unwrap(),
-    )
-    .unwrap();
+    let r = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(&pq).unwrap())
+        .unwrap();
     assert_eq!(r.metadata().file_metadata().num_rows(), 19);
 }
 
@@ -241,71 +187,29 @@ fn eval_lanes_and_scalar_agree_bit_for_bit_and_keep_the_input_columns() {
 fn eval_refuses_bad_tables_naming_column_and_row() {
     let dir = tempfile::tempdir().unwrap();
     let bad = [
-        (
-            "unknown.csv",
-            "striking_car.speed_kmh,striking_car.colour\n6,1\n",
-            &["striking_car.colour"][..],
-        ),
+        ("unknown.csv", "striking_car.speed_kmh,striking_car.colour\n6,1\n", &["striking_car.colour"][..]),
         (
             "missing.csv",
             "striking_car.speed_kmh,lading.upper.mu\n6,0.3\n7,\n",
             &["row 2", "lading.upper.mu", "missing"][..],
         ),
-        (
-            "short.csv",
-            "striking_car.speed_kmh,lading.upper.mu\n6,0.3\n7\n",
-            &["row 2", "lading.upper.mu"][..],
-        ),
-        (
-            "nan.csv",
-            "striking_car.speed_kmh\n6\nnan\n",
-            &["row 2", "striking_car.speed_kmh"][..],
-        ),
-        (
-            "inf.csv",
-            "striking_car.speed_kmh\ninf\n",
-            &["row 1", "striking_car.speed_kmh"][..],
-        ),
-        (
-            "text.csv",
-            "striking_car.speed_kmh\nfast\n",
-            &["row 1", "striking_car.speed_kmh", "not a number"][..],
-        ),
+        ("short.csv", "striking_car.speed_kmh,lading.upper.mu\n6,0.3\n7\n", &["row 2", "lading.upper.mu"][..]),
+        ("nan.csv", "striking_car.speed_kmh\n6\nnan\n", &["row 2", "striking_car.speed_kmh"][..]),
+        ("inf.csv", "striking_car.speed_kmh\ninf\n", &["row 1", "striking_car.speed_kmh"][..]),
+        ("text.csv", "striking_car.speed_kmh\nfast\n", &["row 1", "striking_car.speed_kmh", "not a number"][..]),
         ("empty.csv", "", &["empty"][..]),
-        (
-            "header_only.csv",
-            "striking_car.speed_kmh\n",
-            &["empty"][..],
-        ),
-        (
-            "negative_mass.csv",
-            "lading.upper.mass_t\n20\n-5\n",
-            &["row 2", "lading.upper.mass_t", "> 0"][..],
-        ),
-        (
-            "twice.csv",
-            "lading.upper.mu,lading.upper.mu\n0.3,0.3\n",
-            &["twice"][..],
-        ),
+        ("header_only.csv", "striking_car.speed_kmh\n", &["empty"][..]),
+        ("negative_mass.csv", "lading.upper.mass_t\n20\n-5\n", &["row 2", "lading.upper.mass_t", "> 0"][..]),
+        ("twice.csv", "lading.upper.mu,lading.upper.mu\n0.3,0.3\n", &["twice"][..]),
     ];
     for (name, text, needles) in bad {
         let cases = write(dir.path(), name, text);
         let out = dir.path().join(format!("{name}.parquet"));
-        let o = run(&[
-            "eval",
-            &study("paper_case1.toml"),
-            "--cases",
-            &cases,
-            "--out",
-            out.to_str().unwrap(),
-        ]);
+        let o = run(&["eval", &study("paper_case1.toml"), "--cases", &cases, "--out", out.to_str().unwrap()]);
         let err = stderr(&o);
         assert_eq!(o.status.code(), Some(2), "{name}: {err}");
         assert_eq!(err.lines().count(), 1, "{name}: {err}");
-        assert!(
-            err.starts_with("error:") && !err.contains("panicked"),
-            "{name}: {err}"
-        );
+        assert!(err.starts_with("error:") && !err.contains("panicked"), "{name}: {err}");
         for n in needles {
             assert!(err.contains(n), "{name}: `{n}` not in {err}");
         }
@@ -315,33 +219,18 @@ fn eval_refuses_bad_tables_naming_column_and_row() {
     use arrow::array::Float64Array;
     use arrow::datatypes::{DataType, Field, Schema};
     use std::sync::Arc;
-    let schema = Arc::new(Schema::new(vec![Field::new(
-        "striking_car.speed_kmh",
-        DataType::Float64,
-        true,
-    )]));
+    let schema = Arc::new(Schema::new(vec![Field::new("striking_car.speed_kmh", DataType::Float64, true)]));
     let col = Arc::new(Float64Array::from(vec![Some(6.0), None]));
     let batch = arrow::record_batch::RecordBatch::try_new(schema.clone(), vec![col]).unwrap();
     let path = dir.path().join("null.parquet");
-    let mut w =
-        parquet::arrow::ArrowWriter::try_new(std::fs::File::create(&path).unwrap(), schema, None)
-            .unwrap();
+    let mut w = parquet::arrow::ArrowWriter::try_new(std::fs::File::create(&path).unwrap(), schema, None).unwrap();
     w.write(&batch).unwrap();
     w.close().unwrap();
     let out = dir.path().join("null_out.parquet");
-    let o = run(&[
-        "eval",
-        &study("paper_case1.toml"),
-        "--cases",
-        path.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o =
+        run(&["eval", &study("paper_case1.toml"), "--cases", path.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(
-        err.contains("row 2") && err.contains("striking_car.speed_kmh"),
-        "{err}"
-    );
+    assert!(err.contains("row 2") && err.contains("striking_car.speed_kmh"), "{err}");
     assert!(!out.exists());
 }

@@ -11,10 +11,7 @@ fn linear_spring_coupling_peak_force_and_momentum() {
     // Two cars, no ladings, a linear "gear": the coupler is a spring of k = k_gear / 2 on the
     // cars' closing. Peak force of a spring impact: v sqrt(k m_red).
     let (m_l, m_c, v, k_gear) = (80e3, 25e3, 2.0, 4e7);
-    let topo = Topology {
-        support: vec![],
-        links: vec![],
-    };
+    let topo = Topology { support: vec![], links: vec![] };
     let p = params(&[m_l, m_c], linear_gear(k_gear));
     let mut y0 = vec![0.0; topo.state_len()];
     y0[topo.v(0)] = v;
@@ -24,21 +21,13 @@ fn linear_spring_coupling_peak_force_and_momentum() {
     let expected = v * (k * m_red).sqrt();
     let rel = (out.peak_coupler_force_n - expected).abs() / expected;
     // The peak is sampled at step starts: the sampling error is ~ (omega h)^2 / 8.
-    assert!(
-        rel < 1e-6,
-        "peak {} vs {expected}: rel {rel:e}",
-        out.peak_coupler_force_n
-    );
+    assert!(rel < 1e-6, "peak {} vs {expected}: rel {rel:e}", out.peak_coupler_force_n);
     let p0 = m_l * v;
     let p1 = m_l * y[topo.v(0)] + m_c * y[topo.v(1)];
     assert!(((p1 - p0) / p0).abs() < 1e-9, "momentum {p0} -> {p1}");
     // Elastic: after separation the speeds are those of an elastic collision.
     let v_c_elastic = 2.0 * m_l * v / (m_l + m_c);
-    assert!(
-        (y[topo.v(1)] - v_c_elastic).abs() < 1e-5 * v,
-        "struck car {} vs {v_c_elastic}",
-        y[topo.v(1)]
-    );
+    assert!((y[topo.v(1)] - v_c_elastic).abs() < 1e-5 * v, "struck car {} vs {v_c_elastic}", y[topo.v(1)]);
     assert_eq!(out.status.as_str(), "ok");
 }
 
@@ -47,10 +36,7 @@ fn constant_push_slip(v0_m_s: f64) -> (f64, f64, f64) {
     // A constant coupler force F accelerates the struck car at a_c = (F − μ m g)/M while the
     // lading, sliding, accelerates at μ g: slip = ½ (a_c − μ g) T².
     let (m_l, m_c, m_1, mu, g, f) = (1e9, 20e3, 10e3, 0.3, 9.81, 100e3);
-    let topo = Topology {
-        support: vec![1],
-        links: vec![],
-    };
+    let topo = Topology { support: vec![1], links: vec![] };
     let mut p = params(&[m_l, m_c, m_1], constant_gear(f));
     p.friction_capacity_n[0] = mu * m_1 * g;
     p.inv_v0_s_per_m = 1.0 / v0_m_s;
@@ -61,11 +47,7 @@ fn constant_push_slip(v0_m_s: f64) -> (f64, f64, f64) {
     let (out, _) = run_case(&topo, &p, &control(1e-5, t_end), &y0);
     let a_c = (f - mu * m_1 * g) / m_c;
     let expected = 0.5 * (a_c - mu * g) * t_end * t_end;
-    assert!(
-        (out.peak_accel_m_s2[2] - mu * g).abs() < 1e-9,
-        "lading acceleration {}",
-        out.peak_accel_m_s2[2]
-    );
+    assert!((out.peak_accel_m_s2[2] - mu * g).abs() < 1e-9, "lading acceleration {}", out.peak_accel_m_s2[2]);
     (-out.final_slip_lading_m[0], expected, t_end)
 }
 
@@ -77,18 +59,9 @@ fn lading_on_car_at_constant_acceleration_slips_as_closed_form() {
     let (got_3, expected, t) = constant_push_slip(1e-3);
     let (got_4, _, _) = constant_push_slip(1e-4);
     let (err_3, err_4) = ((got_3 - expected).abs(), (got_4 - expected).abs());
-    assert!(
-        err_3 < 1e-3 * t,
-        "v0 = 1e-3: slip {got_3} vs closed form {expected}"
-    );
-    assert!(
-        err_4 < 1e-4 * t,
-        "v0 = 1e-4: slip {got_4} vs closed form {expected}"
-    );
-    assert!(
-        (err_3 / err_4 - 10.0).abs() < 1.0,
-        "error should scale with v0: {err_3:e} {err_4:e}"
-    );
+    assert!(err_3 < 1e-3 * t, "v0 = 1e-3: slip {got_3} vs closed form {expected}");
+    assert!(err_4 < 1e-4 * t, "v0 = 1e-4: slip {got_4} vs closed form {expected}");
+    assert!((err_3 / err_4 - 10.0).abs() < 1.0, "error should scale with v0: {err_3:e} {err_4:e}");
 }
 
 /// Error at `t_end` of a two-body spring oscillator integrated with step `h`.
@@ -97,10 +70,7 @@ fn oscillator_error(h: f64) -> f64 {
     // r'' = −ω² r, r(0) = 0, r'(0) = −v, so r(t) = −(v/ω) sin ωt. The striking car stands still
     // behind, so the gap opens and the gear never acts.
     let (m_c, m_1, k, v) = (20e3, 30e3, 1.2e6, 1.0);
-    let topo = Topology {
-        support: vec![1],
-        links: vec![],
-    };
+    let topo = Topology { support: vec![1], links: vec![] };
     let mut p = params(&[50e3, m_c, m_1], linear_gear(1e7));
     p.contact_k_n_per_m[0] = k;
     let mut y0 = vec![0.0; topo.state_len()];
@@ -118,20 +88,14 @@ fn rk4_is_fourth_order() {
     let e2 = oscillator_error(5e-3);
     let e3 = oscillator_error(2.5e-3);
     let (r1, r2) = (e1 / e2, e2 / e3);
-    assert!(
-        (r1 - 16.0).abs() < 1.5 && (r2 - 16.0).abs() < 1.5,
-        "error ratios {r1} {r2} (errors {e1:e} {e2:e} {e3:e})"
-    );
+    assert!((r1 - 16.0).abs() < 1.5 && (r2 - 16.0).abs() < 1.5, "error ratios {r1} {r2} (errors {e1:e} {e2:e} {e3:e})");
 }
 
 #[test]
 fn energy_balance_closes_on_a_damped_strapped_lading() {
     // Friction, a spring and a damper on the same pair, plus a link: every dissipation path is
     // exercised and the balance must still close.
-    let topo = Topology {
-        support: vec![1, 2],
-        links: vec![(1, 3)],
-    };
+    let topo = Topology { support: vec![1, 2], links: vec![(1, 3)] };
     let mut p = params(&[90e3, 22e3, 30e3, 20e3], linear_gear(5e7));
     p.friction_capacity_n = vec![0.4 * 50e3 * 9.81, 0.3 * 20e3 * 9.81];
     p.contact_k_n_per_m = vec![2e5, 0.0];

@@ -9,37 +9,23 @@ use railimpact::study::GearLoops;
 use std::path::Path;
 
 fn mt2() -> GearLoops {
-    read_curves(&Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/data/mt2_draft_gear.csv"))
-        .expect("curves")
+    read_curves(&Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/data/mt2_draft_gear.csv")).expect("curves")
 }
 
 /// Loops of another shape: preload 50 kN, loading `F = 50 + 900 ξ^1.5 + 200 ξ^6` kN scaled with
 /// speed, unloading `0.25 F_m ξ^3`, at 4, 5.5, 7 and 9 km/h.
 fn synthetic() -> GearLoops {
     let mut csv = String::from("impact_speed_kmh,branch,travel_mm,force_kn\n");
-    for (v, xm, scale) in [
-        (4.0, 25.0, 0.8),
-        (5.5, 40.0, 1.0),
-        (7.0, 55.0, 1.25),
-        (9.0, 80.0, 1.7),
-    ] {
+    for (v, xm, scale) in [(4.0, 25.0, 0.8), (5.5, 40.0, 1.0), (7.0, 55.0, 1.25), (9.0, 80.0, 1.7)] {
         let fm: f64 = scale * 1150.0;
         for i in 0..=15 {
             let xi = i as f64 / 15.0;
-            let f = if i == 0 {
-                0.0
-            } else {
-                scale * (50.0 + 900.0 * xi.powf(1.5) + 200.0 * xi.powi(6))
-            };
+            let f = if i == 0 { 0.0 } else { scale * (50.0 + 900.0 * xi.powf(1.5) + 200.0 * xi.powi(6)) };
             csv.push_str(&format!("{v},load,{},{f}\n", xi * xm));
         }
         for i in 0..=15 {
             let xi = i as f64 / 15.0;
-            csv.push_str(&format!(
-                "{v},unload,{},{}\n",
-                xi * xm,
-                0.25 * fm * xi.powi(3)
-            ));
+            csv.push_str(&format!("{v},unload,{},{}\n", xi * xm, 0.25 * fm * xi.powi(3)));
         }
     }
     parse_curves(&csv, "synthetic.csv").expect("synthetic curves")
@@ -88,20 +74,12 @@ fn check_monotone(loops: &GearLoops) {
         let v = v0 - 0.2 * (v1 - v0) + 1.4 * (v1 - v0) * s as f64 / 40.0;
         let law = fit.law(v, None, 1e9, 1e-3);
         let x_max = 1.2 * fit.largest_travel_m;
-        let peak = loops
-            .loops
-            .iter()
-            .map(|l| l.peak_force_n())
-            .fold(0.0, f64::max);
+        let peak = loops.loops.iter().map(|l| l.peak_force_n()).fold(0.0, f64::max);
         for closing in [1.0, -1.0] {
             let mut last = 0.0;
             for i in 1..=2000 {
                 let f = gear_force(&law, x_max * i as f64 / 2000.0, closing);
-                assert!(
-                    f >= last - 1e-9 * peak,
-                    "{} km/h, closing {closing}: {f} after {last} at step {i}",
-                    v / KMH
-                );
+                assert!(f >= last - 1e-9 * peak, "{} km/h, closing {closing}: {f} after {last} at step {i}", v / KMH);
                 last = f;
             }
         }
@@ -123,10 +101,7 @@ fn outside_the_tested_speeds_the_nearest_loop_is_used() {
     assert_eq!(law(9.5), law(8.0));
     // Inside, the law does change with speed, continuously.
     assert_ne!(law(6.5), law(6.0));
-    let (a, b) = (
-        gear_force(&law(6.5), 0.04, 1.0),
-        gear_force(&law(6.5 + 1e-6), 0.04, 1.0),
-    );
+    let (a, b) = (gear_force(&law(6.5), 0.04, 1.0), gear_force(&law(6.5 + 1e-6), 0.04, 1.0));
     assert!((a - b).abs() < 1e-3 * a);
 }
 
@@ -137,18 +112,9 @@ fn past_the_tested_travel_force_is_continuous_then_the_gear_goes_solid() {
     let v = 5.0 * KMH;
     let law = fit.law(v, None, 1e9, 1e-3);
     let x_ref = fit.tested_travel_m(v);
-    assert!(
-        (x_ref - 0.032).abs() < 1e-9,
-        "5 km/h loop tested to 32 mm: {x_ref}"
-    );
-    let (below, above) = (
-        gear_force(&law, x_ref - 1e-9, 1.0),
-        gear_force(&law, x_ref + 1e-9, 1.0),
-    );
-    assert!(
-        (above - below).abs() < 1.0,
-        "jump at the tested travel: {below} -> {above}"
-    );
+    assert!((x_ref - 0.032).abs() < 1e-9, "5 km/h loop tested to 32 mm: {x_ref}");
+    let (below, above) = (gear_force(&law, x_ref - 1e-9, 1.0), gear_force(&law, x_ref + 1e-9, 1.0));
+    assert!((above - below).abs() < 1.0, "jump at the tested travel: {below} -> {above}");
     // Between the tested travel and the solid travel the slope is the loop's end slope …
     let slope = |x: f64| (gear_force(&law, x + 1e-6, 1.0) - gear_force(&law, x - 1e-6, 1.0)) / 2e-6;
     let end_slope = law.load_end_slope_n * law.inv_travel_ref_per_m;
@@ -170,8 +136,5 @@ fn branch_choice_follows_the_sign_of_the_closing_speed() {
     let (load, unload) = (gear_force(&law, 0.03, 0.5), gear_force(&law, 0.03, -0.5));
     assert!(load > 2.0 * unload, "load {load} unload {unload}");
     let mid = gear_force(&law, 0.03, 0.0);
-    assert!(
-        (mid - 0.5 * (load + unload)).abs() < 1e-6 * load,
-        "blend at Δv = 0"
-    );
+    assert!((mid - 0.5 * (load + unload)).abs() < 1e-6 * load, "blend at Δv = 0");
 }

@@ -10,11 +10,7 @@ use railimpact::study::{load_study, Study};
 use std::path::Path;
 
 fn study() -> (Study, GearFit) {
-    let s = load_study(
-        &Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/paper_case1.toml"),
-        &[],
-    )
-    .expect("study");
+    let s = load_study(&Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/paper_case1.toml"), &[]).expect("study");
     let fit = GearFit::fit(&s.draft_gear.loops, "mt2").expect("fit");
     (s, fit)
 }
@@ -31,41 +27,15 @@ fn uniform(state: &mut u64, lo: f64, hi: f64) -> f64 {
 
 fn random_cases(study: &Study, n: usize, seed: u64) -> CaseTable {
     let mut s = seed;
-    let names = [
-        "striking_car.speed_kmh",
-        "lading.lower.mu",
-        "lading.upper.mu",
-        "lading.upper.mass_t",
-        "struck_car.mass_t",
-    ];
-    let ranges = [
-        (3.5, 9.5),
-        (0.25, 0.5),
-        (0.2, 0.45),
-        (15.0, 35.0),
-        (20.0, 25.0),
-    ];
-    let columns = ranges
-        .iter()
-        .map(|&(lo, hi)| (0..n).map(|_| uniform(&mut s, lo, hi)).collect())
-        .collect();
-    CaseTable::new(
-        study,
-        names.iter().map(|n| n.to_string()).collect(),
-        columns,
-        "random",
-    )
-    .expect("valid")
+    let names =
+        ["striking_car.speed_kmh", "lading.lower.mu", "lading.upper.mu", "lading.upper.mass_t", "struck_car.mass_t"];
+    let ranges = [(3.5, 9.5), (0.25, 0.5), (0.2, 0.45), (15.0, 35.0), (20.0, 25.0)];
+    let columns = ranges.iter().map(|&(lo, hi)| (0..n).map(|_| uniform(&mut s, lo, hi)).collect()).collect();
+    CaseTable::new(study, names.iter().map(|n| n.to_string()).collect(), columns, "random").expect("valid")
 }
 
 fn run(study: &Study, fit: &GearFit, t: &CaseTable, opts: &BatchOptions) -> Vec<CaseOutputs> {
-    evaluate(
-        t.len(),
-        |i| t.setup(study, fit, i),
-        |i| t.columns[0][i],
-        opts,
-        |_| {},
-    )
+    evaluate(t.len(), |i| t.setup(study, fit, i), |i| t.columns[0][i], opts, |_| {})
 }
 
 fn assert_bit_identical(a: &[CaseOutputs], b: &[CaseOutputs], what: &str) {
@@ -73,11 +43,7 @@ fn assert_bit_identical(a: &[CaseOutputs], b: &[CaseOutputs], what: &str) {
     for (i, (x, y)) in a.iter().zip(b).enumerate() {
         let (cx, cy) = (x.numeric_columns(), y.numeric_columns());
         for ((name, u), (_, v)) in cx.iter().zip(&cy) {
-            assert_eq!(
-                u.to_bits(),
-                v.to_bits(),
-                "{what}: case {i} column {name}: {u} vs {v}"
-            );
+            assert_eq!(u.to_bits(), v.to_bits(), "{what}: case {i} column {name}: {u} vs {v}");
         }
         assert_eq!(x.status, y.status, "{what}: case {i} status");
     }
@@ -87,24 +53,8 @@ fn assert_bit_identical(a: &[CaseOutputs], b: &[CaseOutputs], what: &str) {
 fn lockstep_matches_scalar_bit_for_bit_with_a_partial_group() {
     let (s, fit) = study();
     let t = random_cases(&s, 21, 7); // 2 full groups of 8 and a partial one of 5
-    let scalar = run(
-        &s,
-        &fit,
-        &t,
-        &BatchOptions {
-            kernel: Kernel::Scalar,
-            ..Default::default()
-        },
-    );
-    let lanes = run(
-        &s,
-        &fit,
-        &t,
-        &BatchOptions {
-            kernel: Kernel::Lanes,
-            ..Default::default()
-        },
-    );
+    let scalar = run(&s, &fit, &t, &BatchOptions { kernel: Kernel::Scalar, ..Default::default() });
+    let lanes = run(&s, &fit, &t, &BatchOptions { kernel: Kernel::Lanes, ..Default::default() });
     assert_bit_identical(&scalar, &lanes, "scalar vs lanes");
     assert!(scalar.iter().all(|o| o.status.as_str() == "ok"));
     // Every ISA this machine has gives the same bits too.
@@ -119,36 +69,12 @@ fn lockstep_matches_scalar_bit_for_bit_with_a_partial_group() {
 fn outputs_do_not_depend_on_threads_chunking_or_grouping() {
     let (s, fit) = study();
     let t = random_cases(&s, 37, 11);
-    let base = run(
-        &s,
-        &fit,
-        &t,
-        &BatchOptions {
-            threads: Some(1),
-            ..Default::default()
-        },
-    );
+    let base = run(&s, &fit, &t, &BatchOptions { threads: Some(1), ..Default::default() });
     for opts in [
-        BatchOptions {
-            threads: Some(2),
-            ..Default::default()
-        },
-        BatchOptions {
-            threads: Some(2),
-            chunk_cases: 8,
-            ..Default::default()
-        },
-        BatchOptions {
-            threads: Some(1),
-            chunk_cases: 13,
-            sort_by_key: false,
-            ..Default::default()
-        },
-        BatchOptions {
-            threads: Some(3),
-            chunk_cases: 1,
-            ..Default::default()
-        },
+        BatchOptions { threads: Some(2), ..Default::default() },
+        BatchOptions { threads: Some(2), chunk_cases: 8, ..Default::default() },
+        BatchOptions { threads: Some(1), chunk_cases: 13, sort_by_key: false, ..Default::default() },
+        BatchOptions { threads: Some(3), chunk_cases: 1, ..Default::default() },
     ] {
         let other = run(&s, &fit, &t, &opts);
         assert_bit_identical(&base, &other, &format!("{opts:?}"));
@@ -168,22 +94,8 @@ fn an_unstable_lane_is_flagged_and_leaves_its_neighbours_alone() {
     setups[3] = railimpact::kernel::setup(&bad_study, &fit);
     let out = run_group(&setups, Isa::detect());
     assert_eq!(out[3].status.as_str(), "unstable", "lane 3: {:?}", out[3]);
-    let others: Vec<CaseOutputs> = out
-        .iter()
-        .enumerate()
-        .filter(|(i, _)| *i != 3)
-        .map(|(_, o)| o.clone())
-        .collect();
-    let expected: Vec<CaseOutputs> = good
-        .iter()
-        .enumerate()
-        .filter(|(i, _)| *i != 3)
-        .map(|(_, o)| o.clone())
-        .collect();
+    let others: Vec<CaseOutputs> = out.iter().enumerate().filter(|(i, _)| *i != 3).map(|(_, o)| o.clone()).collect();
+    let expected: Vec<CaseOutputs> = good.iter().enumerate().filter(|(i, _)| *i != 3).map(|(_, o)| o.clone()).collect();
     assert_bit_identical(&expected, &others, "neighbours of an unstable lane");
-    assert_eq!(
-        simulate(&setups[3]).status.as_str(),
-        "unstable",
-        "the scalar path agrees"
-    );
+    assert_eq!(simulate(&setups[3]).status.as_str(), "unstable", "the scalar path agrees");
 }

@@ -22,13 +22,7 @@ fn case(name: &str) -> Vec<&'static PaperRow> {
 #[test]
 fn every_case_settles_with_status_ok() {
     for r in rows() {
-        assert_eq!(
-            r.outputs.status.as_str(),
-            "ok",
-            "{} at {} km/h",
-            r.case,
-            r.v_impact_kmh
-        );
+        assert_eq!(r.outputs.status.as_str(), "ok", "{} at {} km/h", r.case, r.v_impact_kmh);
     }
 }
 
@@ -65,12 +59,7 @@ fn equal_friction_coefficients_give_no_slip_between_ladings() {
     }
     // …while case 1 (μ2 < μ1) shows real slip between them, so the bound above means something.
     for r in case("case1") {
-        assert!(
-            r.slip_between_m() > 0.02,
-            "case1 at {} km/h: {}",
-            r.v_impact_kmh,
-            r.slip_between_m()
-        );
+        assert!(r.slip_between_m() > 0.02, "case1 at {} km/h: {}", r.v_impact_kmh, r.slip_between_m());
     }
 }
 
@@ -79,12 +68,7 @@ fn lighter_upper_lading_slips_more_than_case_1() {
     for (c1, c3) in case("case1").into_iter().zip(case("case3")) {
         for j in 0..2 {
             let (a, b) = (c1.outputs.slip_lading_m[j], c3.outputs.slip_lading_m[j]);
-            assert!(
-                b > a,
-                "lading {} at {} km/h: case3 {b} <= case1 {a}",
-                j + 1,
-                c1.v_impact_kmh
-            );
+            assert!(b > a, "lading {} at {} km/h: case3 {b} <= case1 {a}", j + 1, c1.v_impact_kmh);
         }
     }
 }
@@ -93,13 +77,7 @@ fn lighter_upper_lading_slips_more_than_case_1() {
 fn in_case_1_the_upper_lading_slips_more_than_the_lower() {
     for r in case("case1") {
         let s = &r.outputs.slip_lading_m;
-        assert!(
-            s[1] > s[0],
-            "at {} km/h: upper {} lower {}",
-            r.v_impact_kmh,
-            s[1],
-            s[0]
-        );
+        assert!(s[1] > s[0], "at {} km/h: upper {} lower {}", r.v_impact_kmh, s[1], s[0]);
     }
 }
 
@@ -109,12 +87,7 @@ fn slips_lie_in_the_range_of_the_papers_figures() {
     // about 0.06–0.36 m.
     for r in rows() {
         for &s in &r.outputs.slip_lading_m {
-            assert!(
-                (0.04..0.40).contains(&s),
-                "{} at {} km/h: {s}",
-                r.case,
-                r.v_impact_kmh
-            );
+            assert!((0.04..0.40).contains(&s), "{} at {} km/h: {s}", r.case, r.v_impact_kmh);
         }
     }
 }

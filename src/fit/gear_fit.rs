@@ -72,9 +72,7 @@ impl BranchResidual {
 
 /// All Bernstein basis polynomials of degree `n` at `t`.
 pub fn bernstein(n: usize, t: f64) -> Vec<f64> {
-    (0..=n)
-        .map(|j| binomial(n, j) * t.powi(j as i32) * (1.0 - t).powi((n - j) as i32))
-        .collect()
+    (0..=n).map(|j| binomial(n, j) * t.powi(j as i32) * (1.0 - t).powi((n - j) as i32)).collect()
 }
 
 fn binomial(n: usize, k: usize) -> f64 {
@@ -99,11 +97,7 @@ pub fn bernstein_to_monomial(c: &[f64]) -> Vec<f64> {
 fn increment_basis(i: usize, xi: f64) -> f64 {
     let inside = xi.clamp(0.0, 1.0);
     let tail: f64 = bernstein(GEAR_DEGREE, inside)[i..].iter().sum();
-    let continuation = if i == GEAR_DEGREE {
-        GEAR_DEGREE as f64 * (xi - inside)
-    } else {
-        0.0
-    };
+    let continuation = if i == GEAR_DEGREE { GEAR_DEGREE as f64 * (xi - inside) } else { 0.0 };
     tail + continuation
 }
 
@@ -124,23 +118,15 @@ impl GearFit {
             largest_travel_m: ls.iter().map(|l| l.peak_travel_m()).fold(0.0, f64::max),
             residuals: vec![],
         };
-        let u: Vec<f64> = ls
-            .iter()
-            .map(|l| fit.normalised_speed(l.impact_speed_m_s))
-            .collect();
+        let u: Vec<f64> = ls.iter().map(|l| fit.normalised_speed(l.impact_speed_m_s)).collect();
         let bu: Vec<Vec<f64>> = u.iter().map(|&u| bernstein(speed_degree, u)).collect();
-        fit.travel_ref_m = lstsq(
-            &bu,
-            &ls.iter().map(|l| l.peak_travel_m()).collect::<Vec<_>>(),
-        );
+        fit.travel_ref_m = lstsq(&bu, &ls.iter().map(|l| l.peak_travel_m()).collect::<Vec<_>>());
         for i in 0..=100 {
             let x = fit.travel_ref(i as f64 / 100.0);
             if x.is_nan() || x <= 0.0 {
                 return Err(InputError::BadTable {
                     file: file.to_string(),
-                    reason: format!(
-                        "the fitted tested travel is not positive between the loops ({x} m)"
-                    ),
+                    reason: format!("the fitted tested travel is not positive between the loops ({x} m)"),
                 });
             }
         }
@@ -151,16 +137,11 @@ impl GearFit {
             for (l, lp) in ls.iter().enumerate() {
                 let xref = fit.travel_ref(u[l]);
                 let weight = 1.0 / lp.peak_force_n();
-                let points = if branch == "load" {
-                    &lp.load
-                } else {
-                    &lp.unload
-                };
+                let points = if branch == "load" { &lp.load } else { &lp.unload };
                 for &(x, f) in points.iter().filter(|p| branch == "unload" || p.0 > 0.0) {
                     let xi = x / xref;
-                    let row: Vec<f64> = (0..GEAR_COEFFS * kk)
-                        .map(|c| weight * increment_basis(c / kk, xi) * bu[l][c % kk])
-                        .collect();
+                    let row: Vec<f64> =
+                        (0..GEAR_COEFFS * kk).map(|c| weight * increment_basis(c / kk, xi) * bu[l][c % kk]).collect();
                     rows.push(row);
                     rhs.push(weight * f);
                 }
@@ -195,20 +176,14 @@ impl GearFit {
     }
 
     fn travel_ref(&self, u: f64) -> f64 {
-        bernstein(self.speed_degree, u)
-            .iter()
-            .zip(&self.travel_ref_m)
-            .map(|(b, x)| b * x)
-            .sum()
+        bernstein(self.speed_degree, u).iter().zip(&self.travel_ref_m).map(|(b, x)| b * x).sum()
     }
 
     /// Bernstein coefficients in `ξ` of one branch at normalised speed `u`.
     fn branch_at(&self, a: &[f64], u: f64) -> Vec<f64> {
         let bu = bernstein(self.speed_degree, u);
         let kk = self.speed_degree + 1;
-        (0..GEAR_COEFFS)
-            .map(|j| (0..kk).map(|k| a[j * kk + k] * bu[k]).sum())
-            .collect()
+        (0..GEAR_COEFFS).map(|j| (0..kk).map(|k| a[j * kk + k] * bu[k]).sum()).collect()
     }
 
     /// The tested travel `x_ref` at impact speed `speed_m_s` (m).
@@ -249,12 +224,8 @@ impl GearFit {
         let mut out = Vec::new();
         for lp in &loops.loops {
             let law = self.law(lp.impact_speed_m_s, None, 1.0, 1e-3);
-            for (branch, points, closing) in [("load", &lp.load, 1.0), ("unload", &lp.unload, -1.0)]
-            {
-                let errors: Vec<f64> = points
-                    .iter()
-                    .map(|&(x, f)| gear_force(&law, x, closing) - f)
-                    .collect();
+            for (branch, points, closing) in [("load", &lp.load, 1.0), ("unload", &lp.unload, -1.0)] {
+                let errors: Vec<f64> = points.iter().map(|&(x, f)| gear_force(&law, x, closing) - f).collect();
                 out.push(BranchResidual {
                     impact_speed_m_s: lp.impact_speed_m_s,
                     branch,
@@ -270,9 +241,6 @@ impl GearFit {
 
     /// The largest relative residual over all branches.
     pub fn worst_relative_residual(&self) -> f64 {
-        self.residuals
-            .iter()
-            .map(BranchResidual::max_relative)
-            .fold(0.0, f64::max)
+        self.residuals.iter().map(BranchResidual::max_relative).fold(0.0, f64::max)
     }
 }

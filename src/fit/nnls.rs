@@ -30,25 +30,16 @@ pub fn nnls(a: &[Vec<f64>], b: &[f64]) -> NnlsSolution {
     let mut x = vec![0.0; n];
     let mut passive = vec![false; n];
     let gradient = |x: &[f64]| -> Vec<f64> {
-        let r: Vec<f64> = (0..m)
-            .map(|i| b[i] - a[i].iter().zip(x).map(|(aij, xj)| aij * xj).sum::<f64>())
-            .collect();
-        (0..n)
-            .map(|j| (0..m).map(|i| a[i][j] * r[i]).sum())
-            .collect()
+        let r: Vec<f64> = (0..m).map(|i| b[i] - a[i].iter().zip(x).map(|(aij, xj)| aij * xj).sum::<f64>()).collect();
+        (0..n).map(|j| (0..m).map(|i| a[i][j] * r[i]).sum()).collect()
     };
-    let scale = gradient(&x)
-        .iter()
-        .fold(0.0_f64, |s, w| s.max(w.abs()))
-        .max(1e-300);
+    let scale = gradient(&x).iter().fold(0.0_f64, |s, w| s.max(w.abs())).max(1e-300);
     let tol = 1e-12 * scale;
     let max_outer = 3 * n + 10;
     let mut iterations = 0;
     while iterations < max_outer {
         let w = gradient(&x);
-        let candidate = (0..n)
-            .filter(|&j| !passive[j] && w[j] > tol)
-            .max_by(|&i, &j| w[i].total_cmp(&w[j]));
+        let candidate = (0..n).filter(|&j| !passive[j] && w[j] > tol).max_by(|&i, &j| w[i].total_cmp(&w[j]));
         let Some(j) = candidate else { break };
         passive[j] = true;
         iterations += 1;
@@ -79,11 +70,7 @@ pub fn nnls(a: &[Vec<f64>], b: &[f64]) -> NnlsSolution {
         })
         .sum::<f64>()
         .sqrt();
-    NnlsSolution {
-        x,
-        residual_norm,
-        iterations,
-    }
+    NnlsSolution { x, residual_norm, iterations }
 }
 
 /// Unconstrained least squares restricted to the passive columns; zero elsewhere.
@@ -116,11 +103,7 @@ mod tests {
         let a: Vec<Vec<f64>> = t.iter().map(|&t| vec![1.0, t]).collect();
         let b: Vec<f64> = t.iter().map(|&t| 1.0 + 2.0 * t).collect();
         let s = nnls(&a, &b);
-        assert!(
-            (s.x[0] - 1.0).abs() < 1e-12 && (s.x[1] - 2.0).abs() < 1e-12,
-            "{:?}",
-            s.x
-        );
+        assert!((s.x[0] - 1.0).abs() < 1e-12 && (s.x[1] - 2.0).abs() < 1e-12, "{:?}", s.x);
         assert!(s.residual_norm < 1e-10);
     }
 

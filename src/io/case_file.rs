@@ -3,9 +3,7 @@
 //! 1, the header not counted) and the column.
 
 use crate::error::InputError;
-use arrow::array::{
-    Array, Float32Array, Float64Array, Int32Array, Int64Array, UInt32Array, UInt64Array,
-};
+use arrow::array::{Array, Float32Array, Float64Array, Int32Array, Int64Array, UInt32Array, UInt64Array};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use std::path::Path;
 
@@ -15,14 +13,8 @@ pub type RawCases = (Vec<String>, Vec<Vec<f64>>);
 /// Reads a case table.
 pub fn read_cases(path: &Path) -> Result<RawCases, InputError> {
     let file = path.display().to_string();
-    let unreadable = |reason: String| InputError::Unreadable {
-        file: file.clone(),
-        reason,
-    };
-    let (names, columns) = if path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("parquet"))
-    {
+    let unreadable = |reason: String| InputError::Unreadable { file: file.clone(), reason };
+    let (names, columns) = if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("parquet")) {
         let f = std::fs::File::open(path).map_err(|e| unreadable(e.to_string()))?;
         read_parquet(f, &file)?
     } else {
@@ -45,18 +37,10 @@ pub fn read_cases(path: &Path) -> Result<RawCases, InputError> {
 
 /// Parses CSV text with a header row.
 pub fn parse_csv(text: &str, file: &str) -> Result<RawCases, InputError> {
-    let table = |reason: String| InputError::BadTable {
-        file: file.to_string(),
-        reason,
-    };
+    let table = |reason: String| InputError::BadTable { file: file.to_string(), reason };
     let mut lines = text.lines().filter(|l| !l.trim().is_empty());
-    let header = lines
-        .next()
-        .ok_or_else(|| table("the case table is empty".into()))?;
-    let names: Vec<String> = header
-        .split(',')
-        .map(|s| s.trim().trim_matches('"').to_string())
-        .collect();
+    let header = lines.next().ok_or_else(|| table("the case table is empty".into()))?;
+    let names: Vec<String> = header.split(',').map(|s| s.trim().trim_matches('"').to_string()).collect();
     let mut columns = vec![Vec::new(); names.len()];
     for (r, line) in lines.enumerate() {
         let cells: Vec<&str> = line.split(',').map(str::trim).collect();
@@ -66,11 +50,7 @@ pub fn parse_csv(text: &str, file: &str) -> Result<RawCases, InputError> {
                 file: file.to_string(),
                 row: r + 1,
                 column: name.clone(),
-                value: if cell.is_empty() {
-                    "(empty)".into()
-                } else {
-                    cell.to_string()
-                },
+                value: if cell.is_empty() { "(empty)".into() } else { cell.to_string() },
                 reason: reason.to_string(),
             };
             if cell.is_empty() {
@@ -79,22 +59,14 @@ pub fn parse_csv(text: &str, file: &str) -> Result<RawCases, InputError> {
             columns[c].push(cell.parse::<f64>().map_err(|_| bad("not a number"))?);
         }
         if cells.len() > names.len() {
-            return Err(table(format!(
-                "row {}: {} fields, the header has {}",
-                r + 1,
-                cells.len(),
-                names.len()
-            )));
+            return Err(table(format!("row {}: {} fields, the header has {}", r + 1, cells.len(), names.len())));
         }
     }
     Ok((names, columns))
 }
 
 fn read_parquet(f: std::fs::File, file: &str) -> Result<RawCases, InputError> {
-    let syntax = |reason: String| InputError::Syntax {
-        file: file.to_string(),
-        reason,
-    };
+    let syntax = |reason: String| InputError::Syntax { file: file.to_string(), reason };
     let reader = ParquetRecordBatchReaderBuilder::try_new(f).map_err(|e| syntax(e.to_string()))?;
     let schema = reader.schema().clone();
     let names: Vec<String> = schema.fields().iter().map(|f| f.name().clone()).collect();
@@ -128,11 +100,7 @@ fn read_parquet(f: std::fs::File, file: &str) -> Result<RawCases, InputError> {
             } else {
                 return Err(InputError::BadTable {
                     file: file.to_string(),
-                    reason: format!(
-                        "column `{}` has type {}, expected a number",
-                        names[c],
-                        col.data_type()
-                    ),
+                    reason: format!("column `{}` has type {}, expected a number", names[c], col.data_type()),
                 });
             };
             columns[c].extend(values);

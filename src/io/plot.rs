@@ -40,9 +40,7 @@ const PALETTE: [RGBColor; 6] = [
 ];
 
 fn range(points: impl Iterator<Item = f64>, from_zero: bool) -> (f64, f64) {
-    let (mut lo, mut hi) = points.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-        (lo.min(v), hi.max(v))
-    });
+    let (mut lo, mut hi) = points.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
     if from_zero {
         lo = lo.min(0.0);
     }
@@ -62,32 +60,18 @@ pub fn write_svg(path: &Path, panels: &[Panel], cols: usize) -> Result<()> {
     let rows = panels.len().div_ceil(cols);
     let (w, h) = (520 * cols as u32, 380 * rows as u32);
     let mut svg = String::new();
-    draw(&mut svg, (w, h), panels, rows, cols).map_err(|e| Error::Output {
-        path: path.to_path_buf(),
-        reason: format!("drawing failed: {e}"),
-    })?;
+    draw(&mut svg, (w, h), panels, rows, cols)
+        .map_err(|e| Error::Output { path: path.to_path_buf(), reason: format!("drawing failed: {e}") })?;
     write_atomic(path, svg.as_bytes())
 }
 
-fn draw(
-    svg: &mut String,
-    size: (u32, u32),
-    panels: &[Panel],
-    rows: usize,
-    cols: usize,
-) -> Result<(), String> {
+fn draw(svg: &mut String, size: (u32, u32), panels: &[Panel], rows: usize, cols: usize) -> Result<(), String> {
     let root = SVGBackend::with_string(svg, size).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let areas = root.split_evenly((rows, cols));
     for (panel, area) in panels.iter().zip(areas.iter()) {
-        let xs = panel
-            .series
-            .iter()
-            .flat_map(|s| s.points.iter().map(|p| p.0));
-        let ys = panel
-            .series
-            .iter()
-            .flat_map(|s| s.points.iter().map(|p| p.1));
+        let xs = panel.series.iter().flat_map(|s| s.points.iter().map(|p| p.0));
+        let ys = panel.series.iter().flat_map(|s| s.points.iter().map(|p| p.1));
         let (x0, x1) = range(xs, false);
         let (y0, y1) = range(ys, true);
         let mut chart = ChartBuilder::on(area)
@@ -97,12 +81,7 @@ fn draw(
             .y_label_area_size(64)
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(|e| e.to_string())?;
-        chart
-            .configure_mesh()
-            .x_desc(&panel.x_label)
-            .y_desc(&panel.y_label)
-            .draw()
-            .map_err(|e| e.to_string())?;
+        chart.configure_mesh().x_desc(&panel.x_label).y_desc(&panel.y_label).draw().map_err(|e| e.to_string())?;
         for (i, s) in panel.series.iter().enumerate() {
             let color = PALETTE[i % PALETTE.len()];
             let pts = s.points.clone();
@@ -111,18 +90,14 @@ fn draw(
                     .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
                     .map_err(|e| e.to_string())?
                     .label(&s.name)
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2))
-                    });
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2)));
             }
             if matches!(s.style, Style::Points | Style::LinePoints) {
                 let series = chart
                     .draw_series(pts.into_iter().map(|p| Circle::new(p, 3, color.filled())))
                     .map_err(|e| e.to_string())?;
                 if s.style == Style::Points {
-                    series
-                        .label(&s.name)
-                        .legend(move |(x, y)| Circle::new((x + 8, y), 3, color.filled()));
+                    series.label(&s.name).legend(move |(x, y)| Circle::new((x + 8, y), 3, color.filled()));
                 }
             }
         }

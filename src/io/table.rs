@@ -65,19 +65,13 @@ impl Table {
         self.columns.first().map_or(0, Column::len)
     }
     pub fn column(&self, name: &str) -> Option<&Column> {
-        self.names
-            .iter()
-            .position(|n| n == name)
-            .map(|i| &self.columns[i])
+        self.names.iter().position(|n| n == name).map(|i| &self.columns[i])
     }
 }
 
 /// Writes `bytes` to `path` through a temporary file and a rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let io = |source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    };
+    let io = |source| Error::Io { path: path.to_path_buf(), source };
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(io)?;
     }
@@ -95,21 +89,13 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 }
 
 fn temporary_name(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
 }
 
 /// CSV text of a table (header row, then one row per record).
 pub fn to_csv(t: &Table) -> String {
-    let mut s = t
-        .names
-        .iter()
-        .map(|n| csv_quote(n))
-        .collect::<Vec<_>>()
-        .join(",");
+    let mut s = t.names.iter().map(|n| csv_quote(n)).collect::<Vec<_>>().join(",");
     s.push('\n');
     for r in 0..t.rows() {
         let row: Vec<String> = t.columns.iter().map(|c| c.cell(r)).collect();
@@ -147,9 +133,7 @@ pub fn to_parquet(t: &Table) -> Result<Vec<u8>, parquet::errors::ParquetError> {
         .collect();
     let schema = Arc::new(Schema::new(fields));
     let batch = RecordBatch::try_new(schema.clone(), arrays)?;
-    let props = WriterProperties::builder()
-        .set_compression(Compression::SNAPPY)
-        .build();
+    let props = WriterProperties::builder().set_compression(Compression::SNAPPY).build();
     let mut buf = Vec::new();
     let mut w = ArrowWriter::try_new(&mut buf, schema, Some(props))?;
     w.write(&batch)?;
@@ -159,14 +143,9 @@ pub fn to_parquet(t: &Table) -> Result<Vec<u8>, parquet::errors::ParquetError> {
 
 /// Writes a table as Parquet (`.parquet`) or CSV (anything else), atomically.
 pub fn write_table(path: &Path, t: &Table) -> Result<()> {
-    let is_parquet = path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("parquet"));
+    let is_parquet = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("parquet"));
     let bytes = if is_parquet {
-        to_parquet(t).map_err(|e| Error::Output {
-            path: path.to_path_buf(),
-            reason: e.to_string(),
-        })?
+        to_parquet(t).map_err(|e| Error::Output { path: path.to_path_buf(), reason: e.to_string() })?
     } else {
         to_csv(t).into_bytes()
     };
@@ -184,34 +163,90 @@ pub fn outputs_table(
         t.push(n.clone(), Column::F64(c.clone()));
     }
     if let Some(first) = outputs.first() {
-        let names: Vec<String> = first
-            .numeric_columns()
-            .into_iter()
-            .map(|(n, _)| n)
-            .collect();
+        let names: Vec<String> = first.numeric_columns().into_iter().map(|(n, _)| n).collect();
         let rows: Vec<Vec<(String, f64)>> = outputs.iter().map(|o| o.numeric_columns()).collect();
         for (c, name) in names.iter().enumerate() {
             if name == "steps" {
-                t.push(
-                    name.clone(),
-                    Column::U64(outputs.iter().map(|o| o.steps).collect()),
-                );
+                t.push(name.clone(), Column::U64(outputs.iter().map(|o| o.steps).collect()));
             } else {
-                t.push(
-                    name.clone(),
-                    Column::F64(rows.iter().map(|r| r[c].1).collect()),
-                );
+                t.push(name.clone(), Column::F64(rows.iter().map(|r| r[c].1).collect()));
             }
         }
     }
-    t.push(
-        "status",
-        Column::Str(
-            outputs
-                .iter()
-                .map(|o| o.status.as_str().to_string())
-                .collect(),
-        ),
-    );
+    t.push("status", Column::Str(outputs.iter().map(|o| o.status.as_str().to_string()).collect()));
     t
+}
+
+/// Reads a Parquet file written by [`write_table`] back (Float64, UInt64 and Utf8 columns).
+pub fn read_parquet(path: &Path) -> Result<Table> {
+    use arrow::array::Array;
+    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+    let fail = |reason: String| Error::Output { path: path.to_path_buf(), reason };
+    let f = std::fs::File::open(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
+    let reader = ParquetRecordBatchReaderBuilder::try_new(f).map_err(|e| fail(e.to_string()))?;
+    let names: Vec<String> = reader.schema().fields().iter().map(|f| f.name().clone()).collect();
+    let mut t = Table::default();
+    let mut columns: Vec<Option<Column>> = vec![None; names.len()];
+    for batch in reader.build().map_err(|e| fail(e.to_string()))? {
+        let batch = batch.map_err(|e| fail(e.to_string()))?;
+        for (c, col) in batch.columns().iter().enumerate() {
+            let any = col.as_any();
+            let part = if let Some(a) = any.downcast_ref::<Float64Array>() {
+                Column::F64(a.values().to_vec())
+            } else if let Some(a) = any.downcast_ref::<UInt64Array>() {
+                Column::U64(a.values().to_vec())
+            } else if let Some(a) = any.downcast_ref::<StringArray>() {
+                Column::Str((0..a.len()).map(|i| a.value(i).to_string()).collect())
+            } else {
+                return Err(fail(format!("column `{}` has unsupported type {}", names[c], col.data_type())));
+            };
+            columns[c] = Some(match (columns[c].take(), part) {
+                (None, p) => p,
+                (Some(Column::F64(mut a)), Column::F64(b)) => {
+                    a.extend(b);
+                    Column::F64(a)
+                }
+                (Some(Column::U64(mut a)), Column::U64(b)) => {
+                    a.extend(b);
+                    Column::U64(a)
+                }
+                (Some(Column::Str(mut a)), Column::Str(b)) => {
+                    a.extend(b);
+                    Column::Str(a)
+                }
+                _ => return Err(fail(format!("column `{}` changes type between row groups", names[c]))),
+            });
+        }
+    }
+    for (n, c) in names.into_iter().zip(columns) {
+        t.push(n, c.unwrap_or(Column::F64(Vec::new())));
+    }
+    Ok(t)
+}
+
+impl Table {
+    /// Appends the rows of `other`, which must have the same columns of the same types.
+    pub fn append(&mut self, other: Table) -> std::result::Result<(), String> {
+        if self.names != other.names {
+            return Err("the tables have different columns".into());
+        }
+        for (a, b) in self.columns.iter_mut().zip(other.columns) {
+            match (a, b) {
+                (Column::F64(a), Column::F64(b)) => a.extend(b),
+                (Column::U64(a), Column::U64(b)) => a.extend(b),
+                (Column::Str(a), Column::Str(b)) => a.extend(b),
+                _ => return Err("a column has a different type".into()),
+            }
+        }
+        Ok(())
+    }
+
+    /// A numeric column as `f64` (U64 converted).
+    pub fn f64_column(&self, name: &str) -> Option<Vec<f64>> {
+        match self.column(name)? {
+            Column::F64(v) => Some(v.clone()),
+            Column::U64(v) => Some(v.iter().map(|&x| x as f64).collect()),
+            Column::Str(_) => None,
+        }
+    }
 }

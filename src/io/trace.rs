@@ -42,10 +42,7 @@ impl TraceRecorder {
 
     /// The recorded history as a table.
     pub fn into_table(mut self) -> Table {
-        if self
-            .last_step
-            .is_some_and(|step| !step.is_multiple_of(self.every))
-        {
+        if self.last_step.is_some_and(|step| !step.is_multiple_of(self.every)) {
             self.push_row();
         }
         let nb = self.n_bodies;

@@ -116,13 +116,7 @@ pub struct BatchOptions {
 
 impl Default for BatchOptions {
     fn default() -> Self {
-        BatchOptions {
-            kernel: Kernel::Lanes,
-            threads: None,
-            chunk_cases: LANES,
-            sort_by_key: true,
-            isa: None,
-        }
+        BatchOptions { kernel: Kernel::Lanes, threads: None, chunk_cases: LANES, sort_by_key: true, isa: None }
     }
 }
 
@@ -134,9 +128,7 @@ fn pack<L: GroupLane>(n: usize, f: impl Fn(usize) -> f64) -> L {
 }
 
 fn pack_vec<L: GroupLane>(lanes: &[&Params<f64>], f: impl Fn(&Params<f64>) -> &Vec<f64>) -> Vec<L> {
-    (0..f(lanes[0]).len())
-        .map(|i| pack(lanes.len(), |l| f(lanes[l])[i]))
-        .collect()
+    (0..f(lanes[0]).len()).map(|i| pack(lanes.len(), |l| f(lanes[l])[i])).collect()
 }
 
 fn pack_gear<L: GroupLane>(lanes: &[&Params<f64>]) -> GearLaw<L> {
@@ -171,18 +163,13 @@ pub fn pack_params<L: GroupLane>(lanes: &[&Params<f64>]) -> Params<L> {
 /// Runs one group of up to [`LANES`] cases of the same topology in lockstep with the best
 /// lane type `isa` allows on this CPU.
 pub fn run_group(setups: &[Setup], isa: Isa) -> Vec<CaseOutputs> {
-    assert!(
-        !setups.is_empty() && setups.len() <= LANES,
-        "a group holds 1..={LANES} cases"
-    );
+    assert!(!setups.is_empty() && setups.len() <= LANES, "a group holds 1..={LANES} cases");
     #[cfg(target_arch = "x86_64")]
     {
         use crate::model::simd_x86::Sse2;
         match isa {
             // SAFETY: the CPU has the features: checked right here.
-            Isa::Avx512 if std::is_x86_feature_detected!("avx512f") => unsafe {
-                group_avx512(setups)
-            },
+            Isa::Avx512 if std::is_x86_feature_detected!("avx512f") => unsafe { group_avx512(setups) },
             Isa::Avx2 if std::is_x86_feature_detected!("avx2") => unsafe { group_avx2(setups) },
             _ => run_group_as::<Sse2>(setups),
         }
@@ -222,9 +209,7 @@ fn run_group_as<L: GroupLane>(setups: &[Setup]) -> Vec<CaseOutputs> {
         settle_steps: c(|c| c.settle_steps),
         energy_tolerance: c(|c| c.energy_tolerance),
     };
-    let mut y: Vec<L> = (0..topo.state_len())
-        .map(|i| pack(n, |l| setups[l].y0[i]))
-        .collect();
+    let mut y: Vec<L> = (0..topo.state_len()).map(|i| pack(n, |l| setups[l].y0[i])).collect();
     let mut ws = Workspace::new(topo);
     let mut track = Track::new(topo, &p, &y);
     run(topo, &p, &ctl, &mut y, &mut ws, &mut track, &mut NoObserver);
@@ -266,13 +251,7 @@ fn run_group_as<L: GroupLane>(setups: &[Setup]) -> Vec<CaseOutputs> {
 /// Evaluates `n` cases: `make(i)` builds case `i` (called once per case, when its group starts),
 /// `key(i)` orders cases for grouping when `opts.sort_by_key`, `progress(k)` is told after each
 /// chunk of `k` cases. Results in case order, bit-identical for every option.
-pub fn evaluate<M, K, P>(
-    n: usize,
-    make: M,
-    key: K,
-    opts: &BatchOptions,
-    progress: P,
-) -> Vec<CaseOutputs>
+pub fn evaluate<M, K, P>(n: usize, make: M, key: K, opts: &BatchOptions, progress: P) -> Vec<CaseOutputs>
 where
     M: Fn(usize) -> Setup + Sync,
     K: Fn(usize) -> f64,
@@ -292,10 +271,7 @@ where
                 let setups: Vec<Setup> = ids.iter().map(|&i| make(i)).collect();
                 let out: Vec<CaseOutputs> = match opts.kernel {
                     Kernel::Scalar => setups.iter().map(super::simulate).collect(),
-                    Kernel::Lanes => setups
-                        .chunks(LANES)
-                        .flat_map(|g| run_group(g, isa))
-                        .collect(),
+                    Kernel::Lanes => setups.chunks(LANES).flat_map(|g| run_group(g, isa)).collect(),
                 };
                 progress(ids.len());
                 out
@@ -303,18 +279,12 @@ where
             .collect()
     };
     let sorted = match opts.threads {
-        Some(t) => rayon::ThreadPoolBuilder::new()
-            .num_threads(t)
-            .build()
-            .expect("thread pool")
-            .install(work),
+        Some(t) => rayon::ThreadPoolBuilder::new().num_threads(t).build().expect("thread pool").install(work),
         None => work(),
     };
     let mut out: Vec<Option<CaseOutputs>> = vec![None; n];
     for (&i, o) in order.iter().zip(sorted) {
         out[i] = Some(o);
     }
-    out.into_iter()
-        .map(|o| o.expect("every case evaluated"))
-        .collect()
+    out.into_iter().map(|o| o.expect("every case evaluated")).collect()
 }

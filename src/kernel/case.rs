@@ -18,9 +18,7 @@
 //! A settled case whose energy balance misses by more than `energy_tolerance × E₀` is unstable.
 
 use super::rk4::{finish_step, first_stage, Workspace};
-use crate::model::system::{
-    mechanical_energy, Coupler, Params, Topology, FIRST_LADING, STRUCK_CAR,
-};
+use crate::model::system::{mechanical_energy, Coupler, Params, Topology, FIRST_LADING, STRUCK_CAR};
 use crate::model::Lane;
 
 /// Status codes held in a lane while running (f64 so they live in the lane type).
@@ -91,14 +89,7 @@ impl<L: Lane> Track<L> {
 
 /// Looks at each step of a run (for traces); called with the state at the step's start.
 pub trait Observer<L> {
-    fn on_step(
-        &mut self,
-        step: usize,
-        y: &[L],
-        dydt: &[L],
-        coupler: &Coupler<L>,
-        contact_force_n: &[L],
-    );
+    fn on_step(&mut self, step: usize, y: &[L], dydt: &[L], coupler: &Coupler<L>, contact_force_n: &[L]);
 }
 
 /// An observer that does nothing.
@@ -168,8 +159,7 @@ pub fn run<L: Lane, O: Observer<L>>(
     let mut absorbed = mechanical_energy(topo, p, y);
     absorbed = absorbed + y[topo.w_gear()] + y[topo.w_friction()] + y[topo.w_damping()];
     track.energy_residual_j = track.initial_energy_j - absorbed;
-    let off_balance =
-        (ctl.energy_tolerance * track.initial_energy_j).le(track.energy_residual_j.abs());
+    let off_balance = (ctl.energy_tolerance * track.initial_energy_j).le(track.energy_residual_j.abs());
     let bad = L::or(off_balance, L::not(track.energy_residual_j.is_finite()));
     track.status = L::select(bad, L::splat(code::UNSTABLE), track.status);
 }
@@ -189,8 +179,7 @@ fn observe_maxima<L: Lane>(
     for (j, &s) in topo.support.iter().enumerate() {
         let xi = y[topo.x(FIRST_LADING + j)];
         track.max_slip_lading_m[j] = keep_max(track.max_slip_lading_m[j], (xi - xc).abs());
-        track.max_slip_on_support_m[j] =
-            keep_max(track.max_slip_on_support_m[j], (xi - y[topo.x(s)]).abs());
+        track.max_slip_on_support_m[j] = keep_max(track.max_slip_on_support_m[j], (xi - y[topo.x(s)]).abs());
     }
     track.max_gear_travel_m = keep_max(track.max_gear_travel_m, c.travel_m);
     track.peak_coupler_force_n = keep_max(track.peak_coupler_force_n, c.force_n.abs());

@@ -21,19 +21,8 @@ pub fn simulate_with<O: Observer<f64>>(s: &Setup, observer: &mut O) -> (CaseOutp
     let mut y = s.y0.clone();
     let mut ws = Workspace::new(&s.topology);
     let mut track = Track::new(&s.topology, &s.params, &y);
-    run(
-        &s.topology,
-        &s.params,
-        &s.control,
-        &mut y,
-        &mut ws,
-        &mut track,
-        observer,
-    );
-    (
-        CaseOutputs::from_track(&s.topology, &track, &y, s.control.step_s),
-        y,
-    )
+    run(&s.topology, &s.params, &s.control, &mut y, &mut ws, &mut track, observer);
+    (CaseOutputs::from_track(&s.topology, &track, &y, s.control.step_s), y)
 }
 
 /// Runs one case on the scalar path.

@@ -62,15 +62,9 @@ impl CaseOutputs {
     /// Collects one lane's outputs from its track and final state.
     pub fn from_track(topo: &Topology, track: &Track<f64>, y: &[f64], step_s: f64) -> Self {
         let xc = y[topo.x(STRUCK_CAR)];
-        let final_slip_lading_m = (0..topo.n_ladings())
-            .map(|j| y[topo.x(FIRST_LADING + j)] - xc)
-            .collect();
-        let final_slip_on_support_m = topo
-            .support
-            .iter()
-            .enumerate()
-            .map(|(j, &s)| y[topo.x(FIRST_LADING + j)] - y[topo.x(s)])
-            .collect();
+        let final_slip_lading_m = (0..topo.n_ladings()).map(|j| y[topo.x(FIRST_LADING + j)] - xc).collect();
+        let final_slip_on_support_m =
+            topo.support.iter().enumerate().map(|(j, &s)| y[topo.x(FIRST_LADING + j)] - y[topo.x(s)]).collect();
         CaseOutputs {
             status: Status::from_code(track.status),
             slip_lading_m: track.max_slip_lading_m.clone(),
@@ -98,18 +92,11 @@ impl CaseOutputs {
         per_lading(&mut c, "slip_lading", &self.slip_lading_m);
         per_lading(&mut c, "slip_on_support", &self.slip_on_support_m);
         per_lading(&mut c, "final_slip_lading", &self.final_slip_lading_m);
-        per_lading(
-            &mut c,
-            "final_slip_on_support",
-            &self.final_slip_on_support_m,
-        );
+        per_lading(&mut c, "final_slip_on_support", &self.final_slip_on_support_m);
         c.push(("max_gear_travel_m".into(), self.max_gear_travel_m));
         c.push(("peak_coupler_force_n".into(), self.peak_coupler_force_n));
         for (b, a) in self.peak_accel_m_s2.iter().enumerate() {
-            c.push((
-                format!("peak_accel_{}_m_s2", Study::body_column_name(b)),
-                *a,
-            ));
+            c.push((format!("peak_accel_{}_m_s2", Study::body_column_name(b)), *a));
         }
         c.push(("energy_residual_j".into(), self.energy_residual_j));
         c.push(("initial_energy_j".into(), self.initial_energy_j));

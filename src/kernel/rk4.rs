@@ -48,12 +48,7 @@ fn axpy<L: Lane>(out: &mut [L], y: &[L], a: L, k: &[L]) {
 
 /// Evaluates `K1 = f(y)` into `ws.k1` (and the contact forces into `ws.contact_force_n`).
 #[inline(always)]
-pub fn first_stage<L: Lane>(
-    topo: &Topology,
-    p: &Params<L>,
-    y: &[L],
-    ws: &mut Workspace<L>,
-) -> Coupler<L> {
+pub fn first_stage<L: Lane>(topo: &Topology, p: &Params<L>, y: &[L], ws: &mut Workspace<L>) -> Coupler<L> {
     derivatives(topo, p, y, &mut ws.k1, &mut ws.contact_force_n)
 }
 

@@ -34,23 +34,13 @@ pub fn setup(study: &Study, fit: &GearFit) -> Setup {
     let params = Params {
         inv_mass_per_kg: mass_kg.iter().map(|m| 1.0 / m).collect(),
         mass_kg,
-        friction_capacity_n: study
-            .ladings
-            .iter()
-            .zip(&normal)
-            .map(|(l, n)| l.mu * n)
-            .collect(),
+        friction_capacity_n: study.ladings.iter().zip(&normal).map(|(l, n)| l.mu * n).collect(),
         contact_k_n_per_m: study.ladings.iter().map(|l| l.k_n_per_m).collect(),
         contact_c_n_s_per_m: study.ladings.iter().map(|l| l.c_n_s_per_m).collect(),
         link_k_n_per_m: study.links.iter().map(|l| l.k_n_per_m).collect(),
         link_c_n_s_per_m: study.links.iter().map(|l| l.c_n_s_per_m).collect(),
         inv_v0_s_per_m: 1.0 / study.solver.friction_switching_speed_m_s,
-        gear: fit.law(
-            loop_speed_m_s,
-            gear.solid_travel_m,
-            gear.solid_stiffness_n_per_m,
-            gear.switching_speed_m_s,
-        ),
+        gear: fit.law(loop_speed_m_s, gear.solid_travel_m, gear.solid_stiffness_n_per_m, gear.switching_speed_m_s),
     };
     let s = &study.solver;
     let control = Control {
@@ -65,11 +55,5 @@ pub fn setup(study: &Study, fit: &GearFit) -> Setup {
     for b in 1..topology.n_bodies() {
         y0[topology.v(b)] = study.struck_car.speed_m_s;
     }
-    Setup {
-        topology,
-        params,
-        control,
-        y0,
-        loop_speed_m_s,
-    }
+    Setup { topology, params, control, y0, loop_speed_m_s }
 }

@@ -21,11 +21,6 @@ pub fn friction_force<L: Lane>(capacity_n: L, inv_v0_s_per_m: L, rel_speed_m_s: 
 
 /// Spring-damper force on the second body of a pair (N), seed eqs. 3.3–3.4.
 #[inline(always)]
-pub fn spring_damper_force<L: Lane>(
-    k_n_per_m: L,
-    c_n_s_per_m: L,
-    rel_disp_m: L,
-    rel_speed_m_s: L,
-) -> L {
+pub fn spring_damper_force<L: Lane>(k_n_per_m: L, c_n_s_per_m: L, rel_disp_m: L, rel_speed_m_s: L) -> L {
     k_n_per_m * rel_disp_m + c_n_s_per_m * rel_speed_m_s
 }

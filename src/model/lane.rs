@@ -13,12 +13,7 @@ use core::ops::{Add, Div, Mul, Neg, Sub};
 /// Implementations must perform exactly the IEEE-754 operation named, lane by lane, with no fused
 /// multiply-add and no reassociation, so that a lane of a vector gives the bits the scalar gives.
 pub trait Lane:
-    Copy
-    + Add<Output = Self>
-    + Sub<Output = Self>
-    + Mul<Output = Self>
-    + Div<Output = Self>
-    + Neg<Output = Self>
+    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self>
 {
     /// The result of a lane-wise comparison.
     type Mask: Copy;

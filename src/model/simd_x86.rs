@@ -81,10 +81,7 @@ impl Neg for Avx512 {
     #[inline(always)]
     fn neg(self) -> Self {
         self.zip(self, |a, _| unsafe {
-            _mm512_castsi512_pd(_mm512_xor_si512(
-                _mm512_castpd_si512(a),
-                _mm512_set1_epi64(i64::MIN),
-            ))
+            _mm512_castsi512_pd(_mm512_xor_si512(_mm512_castpd_si512(a), _mm512_set1_epi64(i64::MIN)))
         })
     }
 }
@@ -107,10 +104,7 @@ impl Lane for Avx512 {
     #[inline(always)]
     fn abs(self) -> Self {
         self.zip(self, |a, _| unsafe {
-            _mm512_castsi512_pd(_mm512_and_si512(
-                _mm512_castpd_si512(a),
-                _mm512_set1_epi64(i64::MAX),
-            ))
+            _mm512_castsi512_pd(_mm512_and_si512(_mm512_castpd_si512(a), _mm512_set1_epi64(i64::MAX)))
         })
     }
     #[inline(always)]
@@ -151,21 +145,14 @@ impl Lane for Avx512 {
     fn is_finite(self) -> u16 {
         // f64::is_finite is |x| < inf (false for NaN).
         let inf = Self::splat(f64::INFINITY);
-        self.abs().cmp(inf, |a, b| unsafe {
-            _mm512_cmp_pd_mask::<_CMP_LT_OQ>(a, b)
-        })
+        self.abs().cmp(inf, |a, b| unsafe { _mm512_cmp_pd_mask::<_CMP_LT_OQ>(a, b) })
     }
 }
 
 impl Pack for Avx512 {
     #[inline(always)]
     fn from_array(a: [f64; 16]) -> Self {
-        unsafe {
-            Avx512([
-                _mm512_loadu_pd(a.as_ptr()),
-                _mm512_loadu_pd(a.as_ptr().add(8)),
-            ])
-        }
+        unsafe { Avx512([_mm512_loadu_pd(a.as_ptr()), _mm512_loadu_pd(a.as_ptr().add(8))]) }
     }
     #[inline(always)]
     fn to_array(self) -> [f64; 16] {

@@ -160,11 +160,7 @@ pub fn derivatives<L: Lane>(
     dwork[0] = gear_power;
     dwork[1] = friction_power;
     dwork[2] = damping_power;
-    Coupler {
-        travel_m,
-        closing_speed_m_s,
-        force_n: fc,
-    }
+    Coupler { travel_m, closing_speed_m_s, force_n: fc }
 }
 
 /// Kinetic energy plus the energy stored in springs (J).

@@ -174,24 +174,14 @@ mod tests {
         let (wa, wb) = (Wide(a), Wide(b));
         for i in 0..8 {
             let (x, y) = (a[i], b[i]);
-            let same = |w: Wide<8>, s: f64| {
-                w.0[i].to_bits() == s.to_bits() || (w.0[i].is_nan() && s.is_nan())
-            };
-            assert!(
-                same(wa + wb, x + y)
-                    && same(wa - wb, x - y)
-                    && same(wa * wb, x * y)
-                    && same(wa / wb, x / y)
-            );
+            let same = |w: Wide<8>, s: f64| w.0[i].to_bits() == s.to_bits() || (w.0[i].is_nan() && s.is_nan());
+            assert!(same(wa + wb, x + y) && same(wa - wb, x - y) && same(wa * wb, x * y) && same(wa / wb, x / y));
             assert!(same(wa.min(wb), Lane::min(x, y)) && same(wa.max(wb), Lane::max(x, y)));
             assert!(same(wa.abs(), x.abs()) && same(-wa, -x));
             assert_eq!(wa.gt(wb).0[i] != 0, x > y);
             assert_eq!(wa.le(wb).0[i] != 0, x <= y);
             assert_eq!(wa.is_finite().0[i] != 0, x.is_finite());
-            assert!(same(
-                Wide::select(wa.gt(wb), wa, wb),
-                if x > y { x } else { y }
-            ));
+            assert!(same(Wide::select(wa.gt(wb), wa, wb), if x > y { x } else { y }));
         }
     }
 }

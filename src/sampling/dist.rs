@@ -10,43 +10,14 @@ use toml::{Table, Value};
 /// A distribution of one scalar parameter (in the parameter's file unit).
 #[derive(Debug, Clone, PartialEq)]
 pub enum Dist {
-    Normal {
-        mean: f64,
-        sd: f64,
-    },
-    TruncNormal {
-        mean: f64,
-        sd: f64,
-        min: f64,
-        max: f64,
-    },
-    LogNormal {
-        mean: f64,
-        cov: f64,
-    },
-    Uniform {
-        min: f64,
-        max: f64,
-    },
-    Triangular {
-        min: f64,
-        mode: f64,
-        max: f64,
-    },
-    Beta {
-        alpha: f64,
-        beta: f64,
-        min: f64,
-        max: f64,
-    },
-    Weibull {
-        shape: f64,
-        scale: f64,
-    },
-    Discrete {
-        values: Vec<f64>,
-        weights: Vec<f64>,
-    },
+    Normal { mean: f64, sd: f64 },
+    TruncNormal { mean: f64, sd: f64, min: f64, max: f64 },
+    LogNormal { mean: f64, cov: f64 },
+    Uniform { min: f64, max: f64 },
+    Triangular { min: f64, mode: f64, max: f64 },
+    Beta { alpha: f64, beta: f64, min: f64, max: f64 },
+    Weibull { shape: f64, scale: f64 },
+    Discrete { values: Vec<f64>, weights: Vec<f64> },
 }
 
 /// The values a distribution can produce: `[lo, hi]`, `lo` excluded when `lo_open`.
@@ -81,25 +52,14 @@ fn positive(t: &Table, key: &str) -> Result<f64, DistError> {
 fn numbers(t: &Table, key: &str) -> Result<Vec<f64>, DistError> {
     let arr = match t.get(key) {
         Some(Value::Array(a)) if !a.is_empty() => a,
-        Some(v) => {
-            return Err((
-                key.into(),
-                format!("= {v}: must be a non-empty array of numbers"),
-            ))
-        }
+        Some(v) => return Err((key.into(), format!("= {v}: must be a non-empty array of numbers"))),
         None => return Err((key.into(), "missing".into())),
     };
     arr.iter()
         .map(|v| match v {
             Value::Integer(i) => Ok(*i as f64),
             Value::Float(x) if x.is_finite() => Ok(*x),
-            _ => Err((
-                key.into(),
-                format!(
-                    "= {}: must be an array of finite numbers",
-                    Value::Array(arr.clone())
-                ),
-            )),
+            _ => Err((key.into(), format!("= {}: must be an array of finite numbers", Value::Array(arr.clone())))),
         })
         .collect()
 }
@@ -130,17 +90,8 @@ impl Dist {
                 ))
             }
         };
-        if let Some(k) = t
-            .keys()
-            .find(|k| *k != "dist" && !known.contains(&k.as_str()))
-        {
-            return Err((
-                k.clone(),
-                format!(
-                    "unknown key for dist = \"{kind}\" (known: {})",
-                    known.join(", ")
-                ),
-            ));
+        if let Some(k) = t.keys().find(|k| *k != "dist" && !known.contains(&k.as_str())) {
+            return Err((k.clone(), format!("unknown key for dist = \"{kind}\" (known: {})", known.join(", "))));
         }
         let ordered = |lo: f64, hi: f64| -> Result<(), DistError> {
             if lo < hi {
@@ -150,24 +101,13 @@ impl Dist {
             }
         };
         let d = match kind {
-            "normal" => Dist::Normal {
-                mean: num(t, "mean")?,
-                sd: positive(t, "sd")?,
-            },
+            "normal" => Dist::Normal { mean: num(t, "mean")?, sd: positive(t, "sd")? },
             "truncnormal" => {
-                let (mean, sd, min, max) = (
-                    num(t, "mean")?,
-                    positive(t, "sd")?,
-                    num(t, "min")?,
-                    num(t, "max")?,
-                );
+                let (mean, sd, min, max) = (num(t, "mean")?, positive(t, "sd")?, num(t, "min")?, num(t, "max")?);
                 ordered(min, max)?;
                 Dist::TruncNormal { mean, sd, min, max }
             }
-            "lognormal" => Dist::LogNormal {
-                mean: positive(t, "mean")?,
-                cov: positive(t, "cov")?,
-            },
+            "lognormal" => Dist::LogNormal { mean: positive(t, "mean")?, cov: positive(t, "cov")? },
             "uniform" => {
                 let (min, max) = (num(t, "min")?, num(t, "max")?);
                 ordered(min, max)?;
@@ -177,32 +117,17 @@ impl Dist {
                 let (min, mode, max) = (num(t, "min")?, num(t, "mode")?, num(t, "max")?);
                 ordered(min, max)?;
                 if !(min <= mode && mode <= max) {
-                    return Err((
-                        "mode".into(),
-                        format!("= {mode}: must lie in [min, max] = [{min}, {max}]"),
-                    ));
+                    return Err(("mode".into(), format!("= {mode}: must lie in [min, max] = [{min}, {max}]")));
                 }
                 Dist::Triangular { min, mode, max }
             }
             "beta" => {
-                let (alpha, beta, min, max) = (
-                    positive(t, "alpha")?,
-                    positive(t, "beta")?,
-                    num(t, "min")?,
-                    num(t, "max")?,
-                );
+                let (alpha, beta, min, max) =
+                    (positive(t, "alpha")?, positive(t, "beta")?, num(t, "min")?, num(t, "max")?);
                 ordered(min, max)?;
-                Dist::Beta {
-                    alpha,
-                    beta,
-                    min,
-                    max,
-                }
+                Dist::Beta { alpha, beta, min, max }
             }
-            "weibull" => Dist::Weibull {
-                shape: positive(t, "shape")?,
-                scale: positive(t, "scale")?,
-            },
+            "weibull" => Dist::Weibull { shape: positive(t, "shape")?, scale: positive(t, "scale")? },
             _ => {
                 let (values, weights) = (numbers(t, "values")?, numbers(t, "weights")?);
                 if values.len() != weights.len() {
@@ -212,10 +137,7 @@ impl Dist {
                     ));
                 }
                 if let Some(w) = weights.iter().find(|w| **w < 0.0) {
-                    return Err((
-                        "weights".into(),
-                        format!("contains {w}: weights must be >= 0"),
-                    ));
+                    return Err(("weights".into(), format!("contains {w}: weights must be >= 0")));
                 }
                 let sum: f64 = weights.iter().sum();
                 if (sum - 1.0).abs() > 1e-9 {
@@ -250,16 +172,8 @@ impl Dist {
                     b - ((1.0 - u) * (b - a) * (b - c)).sqrt()
                 }
             }
-            Dist::Beta {
-                alpha,
-                beta,
-                min,
-                max,
-            } => {
-                min + (max - min)
-                    * Beta::new(*alpha, *beta)
-                        .expect("checked > 0")
-                        .inverse_cdf(u)
+            Dist::Beta { alpha, beta, min, max } => {
+                min + (max - min) * Beta::new(*alpha, *beta).expect("checked > 0").inverse_cdf(u)
             }
             Dist::Weibull { shape, scale } => scale * (-(1.0 - u).ln()).powf(1.0 / shape),
             Dist::Discrete { values, weights } => {
@@ -286,33 +200,18 @@ impl Dist {
             }
             Dist::Uniform { min, max } => 0.5 * (min + max),
             Dist::Triangular { min, mode, max } => (min + mode + max) / 3.0,
-            Dist::Beta {
-                alpha,
-                beta,
-                min,
-                max,
-            } => min + (max - min) * alpha / (alpha + beta),
+            Dist::Beta { alpha, beta, min, max } => min + (max - min) * alpha / (alpha + beta),
             Dist::Weibull { shape, scale } => scale * gamma(1.0 + 1.0 / shape),
-            Dist::Discrete { values, weights } => {
-                values.iter().zip(weights).map(|(v, w)| v * w).sum()
-            }
+            Dist::Discrete { values, weights } => values.iter().zip(weights).map(|(v, w)| v * w).sum(),
         }
     }
 
     /// Where its values lie.
     pub fn support(&self) -> Support {
-        let closed = |lo: f64, hi: f64| Support {
-            lo,
-            lo_open: false,
-            hi,
-        };
+        let closed = |lo: f64, hi: f64| Support { lo, lo_open: false, hi };
         match self {
             Dist::Normal { .. } => closed(f64::NEG_INFINITY, f64::INFINITY),
-            Dist::LogNormal { .. } | Dist::Weibull { .. } => Support {
-                lo: 0.0,
-                lo_open: true,
-                hi: f64::INFINITY,
-            },
+            Dist::LogNormal { .. } | Dist::Weibull { .. } => Support { lo: 0.0, lo_open: true, hi: f64::INFINITY },
             Dist::TruncNormal { min, max, .. }
             | Dist::Uniform { min, max }
             | Dist::Triangular { min, max, .. }
@@ -334,12 +233,7 @@ impl Dist {
             Dist::LogNormal { mean, cov } => format!("lognormal(mean {mean}, cov {cov})"),
             Dist::Uniform { min, max } => format!("uniform[{min}, {max}]"),
             Dist::Triangular { min, mode, max } => format!("triangular({min}, {mode}, {max})"),
-            Dist::Beta {
-                alpha,
-                beta,
-                min,
-                max,
-            } => format!("beta({alpha}, {beta}) on [{min}, {max}]"),
+            Dist::Beta { alpha, beta, min, max } => format!("beta({alpha}, {beta}) on [{min}, {max}]"),
             Dist::Weibull { shape, scale } => format!("weibull(shape {shape}, scale {scale})"),
             Dist::Discrete { values, weights } => {
                 format!("discrete(values {values:?}, weights {weights:?})")

@@ -5,6 +5,7 @@
 //! before any case runs; [`CaseTable::setup`] then builds case `i`'s kernel input. Later
 //! samplers (distributions, Latin hypercube, Saltelli designs) produce the same table.
 
+pub mod design;
 pub mod dist;
 
 use crate::error::InputError;
@@ -24,21 +25,11 @@ pub struct CaseTable {
 impl CaseTable {
     /// Checks names against the study and every value against its range; `file` names the
     /// table in errors, whose rows count from 1 after the header.
-    pub fn new(
-        study: &Study,
-        names: Vec<String>,
-        columns: Vec<Vec<f64>>,
-        file: &str,
-    ) -> Result<Self, InputError> {
-        let bad_table = |reason: String| InputError::BadTable {
-            file: file.to_string(),
-            reason,
-        };
+    pub fn new(study: &Study, names: Vec<String>, columns: Vec<Vec<f64>>, file: &str) -> Result<Self, InputError> {
+        let bad_table = |reason: String| InputError::BadTable { file: file.to_string(), reason };
         let rows = columns.first().map_or(0, Vec::len);
         if names.is_empty() || rows == 0 {
-            return Err(bad_table(
-                "the case table is empty (no columns or no rows)".into(),
-            ));
+            return Err(bad_table("the case table is empty (no columns or no rows)".into()));
         }
         let mut ids = Vec::with_capacity(names.len());
         for (c, name) in names.iter().enumerate() {
@@ -56,29 +47,19 @@ impl CaseTable {
         let mut probe = study.clone();
         for (c, col) in columns.iter().enumerate() {
             if col.len() != rows {
-                return Err(bad_table(format!(
-                    "column `{}` has {} rows, expected {rows}",
-                    names[c],
-                    col.len()
-                )));
+                return Err(bad_table(format!("column `{}` has {} rows, expected {rows}", names[c], col.len())));
             }
             for (i, &v) in col.iter().enumerate() {
-                probe
-                    .set_param(ids[c], v)
-                    .map_err(|reason| InputError::BadRow {
-                        file: file.to_string(),
-                        row: i + 1,
-                        column: names[c].clone(),
-                        value: format!("{v}"),
-                        reason: reason.to_string(),
-                    })?;
+                probe.set_param(ids[c], v).map_err(|reason| InputError::BadRow {
+                    file: file.to_string(),
+                    row: i + 1,
+                    column: names[c].clone(),
+                    value: format!("{v}"),
+                    reason: reason.to_string(),
+                })?;
             }
         }
-        Ok(CaseTable {
-            names,
-            ids,
-            columns,
-        })
+        Ok(CaseTable { names, ids, columns })
     }
 
     pub fn len(&self) -> usize {
@@ -92,8 +73,7 @@ impl CaseTable {
     pub fn study(&self, base: &Study, i: usize) -> Study {
         let mut s = base.clone();
         for (c, &id) in self.ids.iter().enumerate() {
-            s.set_param(id, self.columns[c][i])
-                .expect("values were checked in CaseTable::new");
+            s.set_param(id, self.columns[c][i]).expect("values were checked in CaseTable::new");
         }
         s
     }

@@ -23,19 +23,11 @@ pub struct GearLoop {
 impl GearLoop {
     /// Largest tabulated travel of this loop, either branch (m).
     pub fn peak_travel_m(&self) -> f64 {
-        self.load
-            .iter()
-            .chain(&self.unload)
-            .map(|p| p.0)
-            .fold(0.0, f64::max)
+        self.load.iter().chain(&self.unload).map(|p| p.0).fold(0.0, f64::max)
     }
     /// Largest tabulated force of this loop, either branch (N).
     pub fn peak_force_n(&self) -> f64 {
-        self.load
-            .iter()
-            .chain(&self.unload)
-            .map(|p| p.1)
-            .fold(0.0, f64::max)
+        self.load.iter().chain(&self.unload).map(|p| p.1).fold(0.0, f64::max)
     }
 }
 
@@ -50,45 +42,27 @@ pub const KMH: f64 = 1.0 / 3.6;
 /// Reads and validates a curve file.
 pub fn read_curves(path: &Path) -> Result<GearLoops, InputError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| InputError::Unreadable {
-        file: file.clone(),
-        reason: e.to_string(),
-    })?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| InputError::Unreadable { file: file.clone(), reason: e.to_string() })?;
     parse_curves(&text, &file)
 }
 
 /// Parses curve-file text; `file` names the source in errors.
 pub fn parse_curves(text: &str, file: &str) -> Result<GearLoops, InputError> {
     const COLUMNS: [&str; 4] = ["impact_speed_kmh", "branch", "travel_mm", "force_kn"];
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty());
-    let table_err = |reason: String| InputError::BadTable {
-        file: file.to_string(),
-        reason,
-    };
-    let (_, header) = lines
-        .next()
-        .ok_or_else(|| table_err("empty curve file".into()))?;
+    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+    let table_err = |reason: String| InputError::BadTable { file: file.to_string(), reason };
+    let (_, header) = lines.next().ok_or_else(|| table_err("empty curve file".into()))?;
     let header: Vec<&str> = header.split(',').map(str::trim).collect();
     if header != COLUMNS {
-        return Err(table_err(format!(
-            "header is `{}`, expected `{}`",
-            header.join(","),
-            COLUMNS.join(",")
-        )));
+        return Err(table_err(format!("header is `{}`, expected `{}`", header.join(","), COLUMNS.join(","))));
     }
     let mut loops: Vec<GearLoop> = Vec::new();
     for (index, line) in lines {
         let line_no = index + 1;
         let cells: Vec<&str> = line.split(',').map(str::trim).collect();
         if cells.len() != COLUMNS.len() {
-            return Err(table_err(format!(
-                "line {line_no}: {} fields, expected {}",
-                cells.len(),
-                COLUMNS.len()
-            )));
+            return Err(table_err(format!("line {line_no}: {} fields, expected {}", cells.len(), COLUMNS.len())));
         }
         let cell_err = |col: usize, reason: &str| InputError::BadCell {
             file: file.to_string(),
@@ -98,9 +72,7 @@ pub fn parse_curves(text: &str, file: &str) -> Result<GearLoops, InputError> {
             reason: reason.to_string(),
         };
         let number = |col: usize| -> Result<f64, InputError> {
-            let v: f64 = cells[col]
-                .parse()
-                .map_err(|_| cell_err(col, "not a number"))?;
+            let v: f64 = cells[col].parse().map_err(|_| cell_err(col, "not a number"))?;
             if !v.is_finite() {
                 return Err(cell_err(col, "not finite"));
             }
@@ -118,11 +90,7 @@ pub fn parse_curves(text: &str, file: &str) -> Result<GearLoops, InputError> {
         let lp = match loops.iter_mut().find(|l| l.impact_speed_m_s == speed) {
             Some(lp) => lp,
             None => {
-                loops.push(GearLoop {
-                    impact_speed_m_s: speed,
-                    load: vec![],
-                    unload: vec![],
-                });
+                loops.push(GearLoop { impact_speed_m_s: speed, load: vec![], unload: vec![] });
                 loops.last_mut().expect("just pushed")
             }
         };

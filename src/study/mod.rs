@@ -136,9 +136,6 @@ impl Study {
                 s = self.ladings[s - 2].support;
             }
         }
-        carried
-            .iter()
-            .map(|m| m * self.solver.gravity_m_s2)
-            .collect()
+        carried.iter().map(|m| m * self.solver.gravity_m_s2).collect()
     }
 }

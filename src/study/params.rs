@@ -48,27 +48,12 @@ pub fn range(id: ParamId) -> crate::sampling::dist::Support {
     use ParamId::*;
     let inf = f64::INFINITY;
     match id {
-        StrikingMass | StruckMass | LadingMass(_) => Support {
-            lo: 0.0,
-            lo_open: true,
-            hi: inf,
-        },
-        StrikingSpeed | LadingMu(_) | LadingK(_) | LadingC(_) | LinkK(_) | LinkC(_)
-        | SettleTime => Support {
-            lo: 0.0,
-            lo_open: false,
-            hi: inf,
-        },
-        StruckSpeed => Support {
-            lo: -inf,
-            lo_open: false,
-            hi: inf,
-        },
-        _ => Support {
-            lo: 0.0,
-            lo_open: true,
-            hi: inf,
-        },
+        StrikingMass | StruckMass | LadingMass(_) => Support { lo: 0.0, lo_open: true, hi: inf },
+        StrikingSpeed | LadingMu(_) | LadingK(_) | LadingC(_) | LinkK(_) | LinkC(_) | SettleTime => {
+            Support { lo: 0.0, lo_open: false, hi: inf }
+        }
+        StruckSpeed => Support { lo: -inf, lo_open: false, hi: inf },
+        _ => Support { lo: 0.0, lo_open: true, hi: inf },
     }
 }
 
@@ -80,8 +65,9 @@ fn check(id: ParamId, v: f64) -> Option<&'static str> {
     }
     match id {
         StrikingMass | StruckMass | LadingMass(_) => (v <= 0.0).then_some("must be > 0"),
-        StrikingSpeed | LadingMu(_) | LadingK(_) | LadingC(_) | LinkK(_) | LinkC(_)
-        | SettleTime => (v < 0.0).then_some("must be >= 0"),
+        StrikingSpeed | LadingMu(_) | LadingK(_) | LadingC(_) | LinkK(_) | LinkC(_) | SettleTime => {
+            (v < 0.0).then_some("must be >= 0")
+        }
         StruckSpeed => None,
         _ => (v <= 0.0).then_some("must be > 0"),
     }
@@ -93,105 +79,30 @@ impl Study {
         use ParamId::*;
         let mut v = Vec::new();
         let mut push = |name: String, id: ParamId, unit: &'static str, value: f64| {
-            v.push(Param {
-                name,
-                id,
-                unit,
-                value,
-            });
+            v.push(Param { name, id, unit, value });
         };
-        push(
-            "striking_car.mass_t".into(),
-            StrikingMass,
-            "t",
-            self.striking_car.mass_kg / 1e3,
-        );
-        push(
-            "striking_car.speed_kmh".into(),
-            StrikingSpeed,
-            "km/h",
-            self.striking_car.speed_m_s / KMH,
-        );
-        push(
-            "struck_car.mass_t".into(),
-            StruckMass,
-            "t",
-            self.struck_car.mass_kg / 1e3,
-        );
-        push(
-            "struck_car.speed_kmh".into(),
-            StruckSpeed,
-            "km/h",
-            self.struck_car.speed_m_s / KMH,
-        );
+        push("striking_car.mass_t".into(), StrikingMass, "t", self.striking_car.mass_kg / 1e3);
+        push("striking_car.speed_kmh".into(), StrikingSpeed, "km/h", self.striking_car.speed_m_s / KMH);
+        push("struck_car.mass_t".into(), StruckMass, "t", self.struck_car.mass_kg / 1e3);
+        push("struck_car.speed_kmh".into(), StruckSpeed, "km/h", self.struck_car.speed_m_s / KMH);
         for (j, l) in self.ladings.iter().enumerate() {
             let n = &l.name;
-            push(
-                format!("lading.{n}.mass_t"),
-                LadingMass(j),
-                "t",
-                l.mass_kg / 1e3,
-            );
+            push(format!("lading.{n}.mass_t"), LadingMass(j), "t", l.mass_kg / 1e3);
             push(format!("lading.{n}.mu"), LadingMu(j), "1", l.mu);
-            push(
-                format!("lading.{n}.k_n_per_m"),
-                LadingK(j),
-                "N/m",
-                l.k_n_per_m,
-            );
-            push(
-                format!("lading.{n}.c_n_s_per_m"),
-                LadingC(j),
-                "N s/m",
-                l.c_n_s_per_m,
-            );
+            push(format!("lading.{n}.k_n_per_m"), LadingK(j), "N/m", l.k_n_per_m);
+            push(format!("lading.{n}.c_n_s_per_m"), LadingC(j), "N s/m", l.c_n_s_per_m);
         }
         for (j, l) in self.links.iter().enumerate() {
-            push(
-                format!("link.{}.k_n_per_m", l.name),
-                LinkK(j),
-                "N/m",
-                l.k_n_per_m,
-            );
-            push(
-                format!("link.{}.c_n_s_per_m", l.name),
-                LinkC(j),
-                "N s/m",
-                l.c_n_s_per_m,
-            );
+            push(format!("link.{}.k_n_per_m", l.name), LinkK(j), "N/m", l.k_n_per_m);
+            push(format!("link.{}.c_n_s_per_m", l.name), LinkC(j), "N s/m", l.c_n_s_per_m);
         }
         let g = &self.draft_gear;
         let closing = self.striking_car.speed_m_s - self.struck_car.speed_m_s;
-        push(
-            "draft_gear.loop_speed_kmh".into(),
-            LoopSpeed,
-            "km/h",
-            g.loop_speed_m_s.unwrap_or(closing) / KMH,
-        );
-        let largest = g
-            .loops
-            .loops
-            .iter()
-            .map(|l| l.peak_travel_m())
-            .fold(0.0, f64::max);
-        push(
-            "draft_gear.solid_travel_mm".into(),
-            SolidTravel,
-            "mm",
-            g.solid_travel_m.unwrap_or(largest) * 1e3,
-        );
-        push(
-            "draft_gear.solid_stiffness_n_per_m".into(),
-            SolidStiffness,
-            "N/m",
-            g.solid_stiffness_n_per_m,
-        );
-        push(
-            "draft_gear.switching_speed_m_s".into(),
-            GearSwitchingSpeed,
-            "m/s",
-            g.switching_speed_m_s,
-        );
+        push("draft_gear.loop_speed_kmh".into(), LoopSpeed, "km/h", g.loop_speed_m_s.unwrap_or(closing) / KMH);
+        let largest = g.loops.loops.iter().map(|l| l.peak_travel_m()).fold(0.0, f64::max);
+        push("draft_gear.solid_travel_mm".into(), SolidTravel, "mm", g.solid_travel_m.unwrap_or(largest) * 1e3);
+        push("draft_gear.solid_stiffness_n_per_m".into(), SolidStiffness, "N/m", g.solid_stiffness_n_per_m);
+        push("draft_gear.switching_speed_m_s".into(), GearSwitchingSpeed, "m/s", g.switching_speed_m_s);
         let s = &self.solver;
         push("solver.step_s".into(), Step, "s", s.step_s);
         push(
@@ -201,39 +112,16 @@ impl Study {
             s.friction_switching_speed_m_s,
         );
         push("solver.t_end_s".into(), TEnd, "s", s.t_end_s);
-        push(
-            "solver.settle_time_s".into(),
-            SettleTime,
-            "s",
-            s.settle_time_s,
-        );
-        push(
-            "solver.energy_tolerance".into(),
-            EnergyTolerance,
-            "1",
-            s.energy_tolerance,
-        );
-        push(
-            "solver.gravity_m_s2".into(),
-            Gravity,
-            "m/s2",
-            s.gravity_m_s2,
-        );
-        push(
-            "solver.output_interval_s".into(),
-            OutputInterval,
-            "s",
-            s.output_interval_s,
-        );
+        push("solver.settle_time_s".into(), SettleTime, "s", s.settle_time_s);
+        push("solver.energy_tolerance".into(), EnergyTolerance, "1", s.energy_tolerance);
+        push("solver.gravity_m_s2".into(), Gravity, "m/s2", s.gravity_m_s2);
+        push("solver.output_interval_s".into(), OutputInterval, "s", s.output_interval_s);
         v
     }
 
     /// The parameter called `name`, if the study has it.
     pub fn param_id(&self, name: &str) -> Option<ParamId> {
-        self.params()
-            .into_iter()
-            .find(|p| p.name == name)
-            .map(|p| p.id)
+        self.params().into_iter().find(|p| p.name == name).map(|p| p.id)
     }
 
     /// Sets parameter `id` to `value` (file units); on a value out of range returns the reason

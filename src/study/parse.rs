@@ -25,27 +25,18 @@ pub mod defaults {
 /// Reads `path`, applies `overrides` (`NAME=VALUE`, in order) and validates.
 pub fn load_study(path: &Path, overrides: &[String]) -> Result<Study, InputError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| InputError::Unreadable {
-        file: file.clone(),
-        reason: e.to_string(),
-    })?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| InputError::Unreadable { file: file.clone(), reason: e.to_string() })?;
     let dir = path.parent().unwrap_or(Path::new("."));
     parse_study(&text, &file, dir, overrides)
 }
 
 /// Parses study text; `file` names it in errors, `dir` resolves the curve file.
-pub fn parse_study(
-    text: &str,
-    file: &str,
-    dir: &Path,
-    overrides: &[String],
-) -> Result<Study, InputError> {
-    let mut table: Table = text
-        .parse()
-        .map_err(|e: toml::de::Error| InputError::Syntax {
-            file: file.to_string(),
-            reason: one_line_toml_error(text, &e),
-        })?;
+pub fn parse_study(text: &str, file: &str, dir: &Path, overrides: &[String]) -> Result<Study, InputError> {
+    let mut table: Table = text.parse().map_err(|e: toml::de::Error| InputError::Syntax {
+        file: file.to_string(),
+        reason: one_line_toml_error(text, &e),
+    })?;
     let mut overridden = BTreeSet::new();
     for arg in overrides {
         overridden.insert(apply_override(&mut table, arg)?);
@@ -58,12 +49,7 @@ pub fn parse_study(
 }
 
 fn one_line_toml_error(text: &str, e: &toml::de::Error) -> String {
-    let message = e
-        .message()
-        .lines()
-        .next()
-        .unwrap_or("invalid TOML")
-        .to_string();
+    let message = e.message().lines().next().unwrap_or("invalid TOML").to_string();
     match e.span() {
         Some(span) => {
             let before = &text[..span.start.min(text.len())];
@@ -78,19 +64,12 @@ fn one_line_toml_error(text: &str, e: &toml::de::Error) -> String {
 /// Applies `NAME=VALUE` to the raw table; returns NAME. VALUE is read as a TOML value (a number,
 /// a quoted string, an inline table); anything that is not valid TOML is taken as a bare string.
 pub fn apply_override(table: &mut Table, arg: &str) -> Result<String, InputError> {
-    let bad = |reason: String| InputError::BadOverride {
-        arg: arg.to_string(),
-        reason,
-    };
-    let (name, raw) = arg
-        .split_once('=')
-        .ok_or_else(|| bad("expected NAME=VALUE".into()))?;
+    let bad = |reason: String| InputError::BadOverride { arg: arg.to_string(), reason };
+    let (name, raw) = arg.split_once('=').ok_or_else(|| bad("expected NAME=VALUE".into()))?;
     let name = name.trim();
     let raw = raw.trim();
     if name.is_empty() || name.split('.').any(str::is_empty) {
-        return Err(bad(
-            "the name must be a dotted key like striking_car.speed_kmh".into(),
-        ));
+        return Err(bad("the name must be a dotted key like striking_car.speed_kmh".into()));
     }
     let value = match format!("v = {raw}").parse::<Table>() {
         Ok(mut t) => t.remove("v").expect("parsed v"),
@@ -103,15 +82,7 @@ pub fn apply_override(table: &mut Table, arg: &str) -> Result<String, InputError
         // Only the top-level sections may be created by an override; a lading or a link named
         // in NAME must exist in the file.
         let creatable = depth == 0
-            && [
-                "striking_car",
-                "struck_car",
-                "draft_gear",
-                "solver",
-                "sampling",
-                "thresholds",
-            ]
-            .contains(part);
+            && ["striking_car", "struck_car", "draft_gear", "solver", "sampling", "thresholds"].contains(part);
         if !current.contains_key(*part) {
             if !creatable {
                 return Err(bad(format!("the study has no table `{here}`")));
@@ -128,27 +99,15 @@ pub fn apply_override(table: &mut Table, arg: &str) -> Result<String, InputError
 }
 
 fn read_root(root: &Reader, dir: &Path) -> Result<Study, InputError> {
-    const KNOWN: [&str; 7] = [
-        "title",
-        "striking_car",
-        "struck_car",
-        "lading",
-        "link",
-        "draft_gear",
-        "solver",
-    ];
+    const KNOWN: [&str; 7] = ["title", "striking_car", "struck_car", "lading", "link", "draft_gear", "solver"];
     let title = root.string("title")?.unwrap_or("").to_string();
-    let striking = root
-        .table("striking_car")?
-        .ok_or_else(|| root.missing("striking_car"))?;
+    let striking = root.table("striking_car")?.ok_or_else(|| root.missing("striking_car"))?;
     let striking_car = Car {
         mass_kg: striking.checked("mass_t", None, positive)? * 1e3,
         speed_m_s: striking.checked("speed_kmh", None, non_negative)? * KMH,
     };
     striking.finish(&["mass_t", "speed_kmh"])?;
-    let struck = root
-        .table("struck_car")?
-        .ok_or_else(|| root.missing("struck_car"))?;
+    let struck = root.table("struck_car")?.ok_or_else(|| root.missing("struck_car"))?;
     let struck_car = Car {
         mass_kg: struck.checked("mass_t", None, positive)? * 1e3,
         speed_m_s: struck.checked("speed_kmh", Some(0.0), any_finite)? * KMH,
@@ -166,16 +125,9 @@ fn read_root(root: &Reader, dir: &Path) -> Result<Study, InputError> {
 
     let solver = match root.table("solver")? {
         Some(t) => read_solver(&t)?,
-        None => read_solver(&Reader::new(
-            root.file,
-            "solver",
-            &Table::new(),
-            &BTreeSet::new(),
-        ))?,
+        None => read_solver(&Reader::new(root.file, "solver", &Table::new(), &BTreeSet::new()))?,
     };
-    let gear = root
-        .table("draft_gear")?
-        .ok_or_else(|| root.missing("draft_gear"))?;
+    let gear = root.table("draft_gear")?.ok_or_else(|| root.missing("draft_gear"))?;
     let draft_gear = read_gear(&gear, dir)?;
     root.finish(&KNOWN)?;
     Ok(Study {
@@ -206,23 +158,13 @@ fn read_ladings(t: &Reader) -> Result<Vec<Lading>, InputError> {
     let names: Vec<&str> = t.entries().map(|(k, _)| k.as_str()).collect();
     let mut ladings = Vec::new();
     for (name, value) in t.entries() {
-        let l = t
-            .table(name)?
-            .ok_or_else(|| t.bad(name, value, "must be a table"))?;
+        let l = t.table(name)?.ok_or_else(|| t.bad(name, value, "must be a table"))?;
         let on = l.required_string("on")?;
         let support = body_index(on, &names).ok_or_else(|| {
-            l.bad(
-                "on",
-                &Value::String(on.into()),
-                "must be `struck_car` or the name of another lading",
-            )
+            l.bad("on", &Value::String(on.into()), "must be `struck_car` or the name of another lading")
         })?;
         if support == 2 + ladings.len() {
-            return Err(l.bad(
-                "on",
-                &Value::String(on.into()),
-                "a lading cannot stand on itself",
-            ));
+            return Err(l.bad("on", &Value::String(on.into()), "a lading cannot stand on itself"));
         }
         ladings.push(Lading {
             name: name.clone(),
@@ -256,16 +198,10 @@ fn read_links(t: &Reader, ladings: &[Lading]) -> Result<Vec<Link>, InputError> {
     let names: Vec<&str> = ladings.iter().map(|l| l.name.as_str()).collect();
     let mut links = Vec::new();
     for (name, value) in t.entries() {
-        let l = t
-            .table(name)?
-            .ok_or_else(|| t.bad(name, value, "must be a table"))?;
+        let l = t.table(name)?.ok_or_else(|| t.bad(name, value, "must be a table"))?;
         let between = l.array("between")?.ok_or_else(|| l.missing("between"))?;
         let bad_between = || {
-            l.bad(
-                "between",
-                &Value::Array(between.clone()),
-                "must name two different bodies (struck_car or ladings)",
-            )
+            l.bad("between", &Value::Array(between.clone()), "must name two different bodies (struck_car or ladings)")
         };
         let ends: Vec<usize> = between
             .iter()
@@ -321,13 +257,8 @@ fn read_solver(t: &Reader) -> Result<Solver, InputError> {
 
 fn read_gear(t: &Reader, dir: &Path) -> Result<DraftGear, InputError> {
     use defaults::*;
-    const KNOWN: [&str; 5] = [
-        "curves",
-        "loop_speed_kmh",
-        "solid_travel_mm",
-        "solid_stiffness_n_per_m",
-        "switching_speed_m_s",
-    ];
+    const KNOWN: [&str; 5] =
+        ["curves", "loop_speed_kmh", "solid_travel_mm", "solid_stiffness_n_per_m", "switching_speed_m_s"];
     let curves = t.required_string("curves")?;
     let curves_path = dir.join(curves);
     if !curves_path.is_file() {
@@ -342,19 +273,9 @@ fn read_gear(t: &Reader, dir: &Path) -> Result<DraftGear, InputError> {
         curves_path,
         loops,
         loop_speed_m_s: t.checked_opt("loop_speed_kmh", positive)?.map(|v| v * KMH),
-        solid_travel_m: t
-            .checked_opt("solid_travel_mm", positive)?
-            .map(|v| v * 1e-3),
-        solid_stiffness_n_per_m: t.checked(
-            "solid_stiffness_n_per_m",
-            Some(SOLID_STIFFNESS_N_PER_M),
-            positive,
-        )?,
-        switching_speed_m_s: t.checked(
-            "switching_speed_m_s",
-            Some(GEAR_SWITCHING_SPEED_M_S),
-            positive,
-        )?,
+        solid_travel_m: t.checked_opt("solid_travel_mm", positive)?.map(|v| v * 1e-3),
+        solid_stiffness_n_per_m: t.checked("solid_stiffness_n_per_m", Some(SOLID_STIFFNESS_N_PER_M), positive)?,
+        switching_speed_m_s: t.checked("switching_speed_m_s", Some(GEAR_SWITCHING_SPEED_M_S), positive)?,
     };
     t.finish(&KNOWN)?;
     Ok(g)

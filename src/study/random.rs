@@ -35,10 +35,7 @@ pub struct Extracted {
 }
 
 fn label(file: &str, overridden: &BTreeSet<String>, name: &str) -> String {
-    if overridden
-        .iter()
-        .any(|o| name == o || name.starts_with(&format!("{o}.")))
-    {
+    if overridden.iter().any(|o| name == o || name.starts_with(&format!("{o}."))) {
         format!("{file} (--set)")
     } else {
         file.to_string()
@@ -47,11 +44,7 @@ fn label(file: &str, overridden: &BTreeSet<String>, name: &str) -> String {
 
 /// Takes the distributions, `[sampling]` and `[thresholds]` out of `table`, leaving each
 /// distribution's mean in its place.
-pub fn extract(
-    table: &mut Table,
-    file: &str,
-    overridden: &BTreeSet<String>,
-) -> Result<Extracted, InputError> {
+pub fn extract(table: &mut Table, file: &str, overridden: &BTreeSet<String>) -> Result<Extracted, InputError> {
     let sampling = match table.remove("sampling") {
         None => None,
         Some(Value::Table(t)) => Some(t),
@@ -64,11 +57,7 @@ pub fn extract(
     };
     let mut dists = Vec::new();
     walk(table, "", file, overridden, &mut dists)?;
-    Ok(Extracted {
-        dists,
-        sampling,
-        thresholds,
-    })
+    Ok(Extracted { dists, sampling, thresholds })
 }
 
 fn bad(file: &str, key: &str, v: &Value, reason: &str) -> InputError {
@@ -88,19 +77,14 @@ fn walk(
     out: &mut Vec<(String, Dist)>,
 ) -> Result<(), InputError> {
     for (k, v) in t.iter_mut() {
-        let path = if prefix.is_empty() {
-            k.clone()
-        } else {
-            format!("{prefix}.{k}")
-        };
+        let path = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
         if let Value::Table(sub) = v {
             if sub.contains_key("dist") {
-                let dist =
-                    Dist::parse(sub).map_err(|(key, reason)| InputError::BadDistribution {
-                        file: label(file, ov, &path),
-                        key: format!("{path}.{key}"),
-                        reason,
-                    })?;
+                let dist = Dist::parse(sub).map_err(|(key, reason)| InputError::BadDistribution {
+                    file: label(file, ov, &path),
+                    key: format!("{path}.{key}"),
+                    reason,
+                })?;
                 *v = Value::Float(dist.mean());
                 out.push((path, dist));
             } else {
@@ -112,29 +96,19 @@ fn walk(
 }
 
 /// Checks the extracted parts against the validated study and stores them in it.
-pub fn attach(
-    study: &mut Study,
-    ex: Extracted,
-    overridden: &BTreeSet<String>,
-) -> Result<(), InputError> {
+pub fn attach(study: &mut Study, ex: Extracted, overridden: &BTreeSet<String>) -> Result<(), InputError> {
     let file = study.file.clone();
     for (name, dist) in ex.dists {
         let lab = label(&file, overridden, &name);
-        let id = study
-            .param_id(&name)
-            .ok_or_else(|| InputError::BadDistribution {
-                file: lab.clone(),
-                key: name.clone(),
-                reason: "is not a numeric parameter of this study (see `railimpact params`)".into(),
-            })?;
+        let id = study.param_id(&name).ok_or_else(|| InputError::BadDistribution {
+            file: lab.clone(),
+            key: name.clone(),
+            reason: "is not a numeric parameter of this study (see `railimpact params`)".into(),
+        })?;
         let (need, have) = (range(id), dist.support());
         let below = have.lo < need.lo || (have.lo == need.lo && need.lo_open && !have.lo_open);
         if below || have.hi > need.hi {
-            let bound = if need.lo_open {
-                format!("> {}", need.lo)
-            } else {
-                format!(">= {}", need.lo)
-            };
+            let bound = if need.lo_open { format!("> {}", need.lo) } else { format!(">= {}", need.lo) };
             return Err(InputError::BadDistribution {
                 file: lab,
                 key: name,
@@ -161,14 +135,7 @@ fn read_sampling(t: &Table, study: &Study, file: &str) -> Result<Sampling, Input
         match (k.as_str(), v) {
             ("method", Value::String(m)) if m == "random" => s.latin_hypercube = false,
             ("method", Value::String(m)) if m == "latin_hypercube" => s.latin_hypercube = true,
-            ("method", v) => {
-                return Err(bad(
-                    file,
-                    "sampling.method",
-                    v,
-                    "must be \"random\" or \"latin_hypercube\"",
-                ))
-            }
+            ("method", v) => return Err(bad(file, "sampling.method", v, "must be \"random\" or \"latin_hypercube\"")),
             ("correlation", Value::Array(items)) => {
                 for (n, item) in items.iter().enumerate() {
                     let key = format!("sampling.correlation[{n}]");
@@ -183,46 +150,26 @@ fn read_sampling(t: &Table, study: &Study, file: &str) -> Result<Sampling, Input
                         });
                     }
                     let between = c.get("between").and_then(Value::as_array);
-                    let names: Option<Vec<&str>> =
-                        between.map(|a| a.iter().filter_map(Value::as_str).collect());
+                    let names: Option<Vec<&str>> = between.map(|a| a.iter().filter_map(Value::as_str).collect());
                     let idx = |name: &str| study.random.iter().position(|r| r.name == name);
                     let pair = match names.as_deref() {
                         Some([a, b]) if a != b => idx(a).zip(idx(b)),
                         _ => None,
                     };
                     let Some((i, j)) = pair else {
-                        let v = c
-                            .get("between")
-                            .cloned()
-                            .unwrap_or(Value::String("(missing)".into()));
-                        return Err(bad(
-                            file,
-                            &format!("{key}.between"),
-                            &v,
-                            "must name two different random inputs",
-                        ));
+                        let v = c.get("between").cloned().unwrap_or(Value::String("(missing)".into()));
+                        return Err(bad(file, &format!("{key}.between"), &v, "must name two different random inputs"));
                     };
                     let rho = match c.get("spearman") {
                         Some(Value::Float(x)) => *x,
                         Some(Value::Integer(x)) => *x as f64,
                         _ => f64::NAN,
                     };
-                    if !(rho.abs() < 1.0) {
-                        let v = c
-                            .get("spearman")
-                            .cloned()
-                            .unwrap_or(Value::String("(missing)".into()));
-                        return Err(bad(
-                            file,
-                            &format!("{key}.spearman"),
-                            &v,
-                            "must be a number in (-1, 1)",
-                        ));
+                    if rho.is_nan() || rho.abs() >= 1.0 {
+                        let v = c.get("spearman").cloned().unwrap_or(Value::String("(missing)".into()));
+                        return Err(bad(file, &format!("{key}.spearman"), &v, "must be a number in (-1, 1)"));
                     }
-                    if s.correlations
-                        .iter()
-                        .any(|&(a, b, _)| (a, b) == (i, j) || (a, b) == (j, i))
-                    {
+                    if s.correlations.iter().any(|&(a, b, _)| (a, b) == (i, j) || (a, b) == (j, i)) {
                         return Err(bad(
                             file,
                             &format!("{key}.between"),
@@ -233,14 +180,7 @@ fn read_sampling(t: &Table, study: &Study, file: &str) -> Result<Sampling, Input
                     s.correlations.push((i, j, rho));
                 }
             }
-            ("correlation", v) => {
-                return Err(bad(
-                    file,
-                    "sampling.correlation",
-                    v,
-                    "must be an array of tables",
-                ))
-            }
+            ("correlation", v) => return Err(bad(file, "sampling.correlation", v, "must be an array of tables")),
             (other, _) => {
                 return Err(InputError::Unknown {
                     file: file.into(),
@@ -259,26 +199,14 @@ fn read_thresholds(t: &Table, file: &str) -> Result<Vec<(String, Vec<f64>)>, Inp
     for (k, v) in t {
         let key = format!("thresholds.{k}");
         let values: Option<Vec<f64>> = match v {
-            Value::Array(a) => a
-                .iter()
-                .map(|x| x.as_float().or(x.as_integer().map(|i| i as f64)))
-                .collect(),
+            Value::Array(a) => a.iter().map(|x| x.as_float().or(x.as_integer().map(|i| i as f64))).collect(),
             Value::Float(x) => Some(vec![*x]),
             Value::Integer(i) => Some(vec![*i as f64]),
             _ => None,
         };
         match values {
-            Some(vals) if !vals.is_empty() && vals.iter().all(|x| x.is_finite()) => {
-                out.push((k.clone(), vals))
-            }
-            _ => {
-                return Err(bad(
-                    file,
-                    &key,
-                    v,
-                    "must be a number or a non-empty array of finite numbers",
-                ))
-            }
+            Some(vals) if !vals.is_empty() && vals.iter().all(|x| x.is_finite()) => out.push((k.clone(), vals)),
+            _ => return Err(bad(file, &key, v, "must be a number or a non-empty array of finite numbers")),
         }
     }
     Ok(out)

@@ -16,19 +16,8 @@ pub struct Reader<'a> {
 }
 
 impl<'a> Reader<'a> {
-    pub fn new(
-        file: &'a str,
-        prefix: &str,
-        table: &'a Table,
-        overridden: &'a BTreeSet<String>,
-    ) -> Self {
-        Reader {
-            file,
-            prefix: prefix.to_string(),
-            table,
-            used: RefCell::default(),
-            overridden,
-        }
+    pub fn new(file: &'a str, prefix: &str, table: &'a Table, overridden: &'a BTreeSet<String>) -> Self {
+        Reader { file, prefix: prefix.to_string(), table, used: RefCell::default(), overridden }
     }
 
     /// The dotted name of `key` in this table.
@@ -59,10 +48,7 @@ impl<'a> Reader<'a> {
     }
 
     pub fn missing(&self, key: &str) -> InputError {
-        InputError::Missing {
-            file: self.file.to_string(),
-            key: self.path(key),
-        }
+        InputError::Missing { file: self.file.to_string(), key: self.path(key) }
     }
 
     fn get(&self, key: &str) -> Option<&'a Value> {
@@ -105,11 +91,7 @@ impl<'a> Reader<'a> {
     }
 
     /// An optional number checked by `check`.
-    pub fn checked_opt(
-        &self,
-        key: &str,
-        check: fn(f64) -> Option<&'static str>,
-    ) -> Result<Option<f64>, InputError> {
+    pub fn checked_opt(&self, key: &str, check: fn(f64) -> Option<&'static str>) -> Result<Option<f64>, InputError> {
         if self.table.contains_key(key) {
             self.checked(key, None, check).map(Some)
         } else {
@@ -142,12 +124,7 @@ impl<'a> Reader<'a> {
     pub fn table(&self, key: &str) -> Result<Option<Reader<'a>>, InputError> {
         match self.get(key) {
             None => Ok(None),
-            Some(Value::Table(t)) => Ok(Some(Reader::new(
-                self.file,
-                &self.path(key),
-                t,
-                self.overridden,
-            ))),
+            Some(Value::Table(t)) => Ok(Some(Reader::new(self.file, &self.path(key), t, self.overridden))),
             Some(v) => Err(self.bad(key, v, "must be a table")),
         }
     }
@@ -163,16 +140,9 @@ impl<'a> Reader<'a> {
         match self.table.keys().find(|k| !used.contains(k.as_str())) {
             None => Ok(()),
             Some(k) => {
-                let hint = if known.is_empty() {
-                    String::new()
-                } else {
-                    format!(" (known keys here: {})", known.join(", "))
-                };
-                Err(InputError::Unknown {
-                    file: self.source(k),
-                    key: self.path(k),
-                    hint,
-                })
+                let hint =
+                    if known.is_empty() { String::new() } else { format!(" (known keys here: {})", known.join(", ")) };
+                Err(InputError::Unknown { file: self.source(k), key: self.path(k), hint })
             }
         }
     }

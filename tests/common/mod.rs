@@ -67,12 +67,7 @@ pub fn control(step_s: f64, t_end_s: f64) -> Control<f64> {
 }
 
 /// Runs the scalar kernel from `y0`; returns outputs and final state.
-pub fn run_case(
-    topo: &Topology,
-    p: &Params<f64>,
-    ctl: &Control<f64>,
-    y0: &[f64],
-) -> (CaseOutputs, Vec<f64>) {
+pub fn run_case(topo: &Topology, p: &Params<f64>, ctl: &Control<f64>, y0: &[f64]) -> (CaseOutputs, Vec<f64>) {
     let mut y = y0.to_vec();
     let mut ws = Workspace::new(topo);
     let mut track = Track::new(topo, p, &y);

@@ -1,0 +1,413 @@
+//! Monte Carlo reliability runs: sample the study's random inputs case by case, evaluate them in
+//! lockstep batches, and estimate exceedance probabilities and fragility curves; merge shards.
+//!
+//! In: a study with distributions, [`McOptions`]. Out: an [`McRun`] (the case table, the
+//! exceedance and fragility rows, the run's facts) that [`write_run`] puts in a folder as
+//! `cases.parquet`, `exceedance.parquet`, `fragility.parquet`, `run.json` and `summary.md`.
+//! Case `i`'s inputs depend only on `(seed, i)` ([`crate::sampling::design`]), and every case is
+//! computed independently, so the Parquet files are bit-identical whatever the thread count,
+//! batch size or sharding; [`merge`] of the shards of a run reproduces the unsharded files.
+
+use crate::error::{Error, InputError, Result};
+use crate::fit::GearFit;
+use crate::io::table::{outputs_table, read_parquet};
+use crate::io::{write_atomic, Column, Table};
+use crate::kernel::{evaluate, BatchOptions, CaseOutputs};
+use crate::sampling::design::Design;
+use crate::sampling::CaseTable;
+use crate::stats::{exceedance_rows, fragility_rows, ExceedanceRow, FragilityRow};
+use crate::study::curves::KMH;
+use crate::study::Study;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use std::time::Instant;
+
+/// Width of the impact-speed bins of the fragility curves (km/h).
+pub const SPEED_BIN_KMH: f64 = 0.5;
+/// Points of the automatic threshold grid of a quantity without thresholds.
+pub const GRID_POINTS: usize = 25;
+/// Cases per chunk when sampling towards a target coefficient of variation.
+pub const COV_CHUNK: usize = 1024;
+
+/// How a run is made.
+#[derive(Debug, Clone)]
+pub struct McOptions {
+    pub samples: usize,
+    pub seed: u64,
+    /// Shard `k` of `m` (1-based): a contiguous block of the case ids.
+    pub shard: Option<(usize, usize)>,
+    /// Stop sampling once the smallest requested probability has this coefficient of variation.
+    pub target_cov: Option<f64>,
+    /// Confidence level of the intervals.
+    pub level: f64,
+    /// Thresholds added on the command line, `(quantity, value)`.
+    pub extra_thresholds: Vec<(String, f64)>,
+    pub batch: BatchOptions,
+}
+
+/// The facts of a run, kept in `run.json` (and what `merge` checks shards against).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunFacts {
+    pub version: String,
+    pub study: String,
+    pub title: String,
+    pub seed: u64,
+    pub samples: usize,
+    pub shard: Option<(usize, usize)>,
+    /// Case ids `[first, end)` of this run.
+    pub case_range: (u64, u64),
+    pub sampling: String,
+    pub random_inputs: Vec<(String, String)>,
+    pub correlations: Vec<(String, String, f64)>,
+    pub level: f64,
+    /// Quantities reported, with their explicit thresholds (empty: automatic grid).
+    pub quantities: Vec<(String, Vec<f64>)>,
+    pub step_s: f64,
+    pub friction_switching_speed_m_s: f64,
+    pub target_cov: Option<f64>,
+    pub wall_time_s: f64,
+    pub case_steps: u64,
+}
+
+/// A finished run.
+#[derive(Debug, Clone)]
+pub struct McRun {
+    pub facts: RunFacts,
+    pub cases: Table,
+    pub exceedance: Vec<ExceedanceRow>,
+    pub fragility: Vec<FragilityRow>,
+}
+
+/// The quantities reported: each lading's slip to the car, each stacked lading's slip on the one
+/// below, the peak coupler force, and anything with thresholds; explicit thresholds attached.
+fn quantities(study: &Study, extra: &[(String, f64)]) -> Result<Vec<(String, Vec<f64>)>> {
+    let outputs = output_names(study);
+    let mut q: Vec<(String, Vec<f64>)> = Vec::new();
+    for (j, l) in study.ladings.iter().enumerate() {
+        q.push((format!("slip_lading_{}_m", j + 1), vec![]));
+        if l.support >= 2 {
+            q.push((format!("slip_on_support_{}_m", j + 1), vec![]));
+        }
+    }
+    q.push(("peak_coupler_force_n".into(), vec![]));
+    let given = study.thresholds.iter().flat_map(|(n, v)| v.iter().map(move |x| (n.clone(), *x, true)));
+    let cli = extra.iter().map(|(n, x)| (n.clone(), *x, false));
+    for (name, value, in_file) in given.chain(cli) {
+        if !outputs.contains(&name) {
+            let (file, key) = if in_file {
+                (study.file.clone(), format!("thresholds.{name}"))
+            } else {
+                ("--threshold".into(), name.clone())
+            };
+            return Err(InputError::Unknown {
+                file,
+                key,
+                hint: format!(" (a threshold names a per-case output: {})", outputs.join(", ")),
+            }
+            .into());
+        }
+        match q.iter_mut().find(|(n, _)| *n == name) {
+            Some((_, v)) => v.push(value),
+            None => q.push((name, vec![value])),
+        }
+    }
+    for (_, v) in &mut q {
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+    }
+    Ok(q)
+}
+
+/// The per-case output columns of `study`.
+pub fn output_names(study: &Study) -> Vec<String> {
+    let n = study.ladings.len();
+    let dummy = CaseOutputs {
+        status: crate::kernel::Status::Ok,
+        slip_lading_m: vec![0.0; n],
+        slip_on_support_m: vec![0.0; n],
+        final_slip_lading_m: vec![0.0; n],
+        final_slip_on_support_m: vec![0.0; n],
+        max_gear_travel_m: 0.0,
+        peak_coupler_force_n: 0.0,
+        peak_accel_m_s2: vec![0.0; n + 2],
+        energy_residual_j: 0.0,
+        initial_energy_j: 0.0,
+        end_time_s: 0.0,
+        steps: 0,
+    };
+    dummy.numeric_columns().into_iter().map(|(n, _)| n).collect()
+}
+
+/// Runs the study's Monte Carlo.
+/// `progress(k)` is told after each batch of `k` cases.
+pub fn run(study: &Study, opts: &McOptions, progress: &(dyn Fn(usize) + Sync)) -> Result<McRun> {
+    let bad = |reason: String| -> Error { InputError::BadTable { file: study.file.clone(), reason }.into() };
+    if study.random.is_empty() {
+        return Err(bad("no parameter is random: give one as a distribution, e.g. speed_kmh = { dist = \"uniform\", min = 5.0, max = 8.0 }".into()));
+    }
+    if opts.samples == 0 {
+        return Err(InputError::BadOverride { arg: "--samples 0".into(), reason: "must be >= 1".into() }.into());
+    }
+    if opts.target_cov.is_some() && (opts.shard.is_some() || study.sampling.latin_hypercube) {
+        return Err(bad(
+            "--target-cov needs plain random sampling and no --shard (the sample size is decided as it runs)".into(),
+        ));
+    }
+    let quantities = quantities(study, &opts.extra_thresholds)?;
+    let g = &study.draft_gear;
+    let fit = GearFit::fit(&g.loops, &g.curves_path.display().to_string())?;
+    let design = Design::new(study, opts.seed, opts.samples)?;
+    let n = opts.samples as u64;
+    let (first, end) = match opts.shard {
+        Some((k, m)) => (((k - 1) as u64 * n) / m as u64, (k as u64 * n) / m as u64),
+        None => (0, n),
+    };
+    let started = Instant::now();
+    let mut cases: Option<Table> = None;
+    let mut next = first;
+    while next < end {
+        let stop = match opts.target_cov {
+            Some(_) => (next + COV_CHUNK as u64).min(end),
+            None => end,
+        };
+        let ids: Vec<u64> = (next..stop).collect();
+        let chunk = evaluate_cases(study, &fit, &design, &ids, &opts.batch, progress)?;
+        match &mut cases {
+            None => cases = Some(chunk),
+            Some(t) => t.append(chunk).map_err(&bad)?,
+        }
+        next = stop;
+        if let (Some(target), Some(t)) = (opts.target_cov, &cases) {
+            if smallest_probability_cov(t, &quantities, opts.level) <= target {
+                break;
+            }
+        }
+    }
+    let cases = cases.expect("at least one case");
+    let wall_time_s = started.elapsed().as_secs_f64();
+    let case_steps = cases.f64_column("steps").map_or(0, |v| v.iter().sum::<f64>() as u64);
+    let last = cases.f64_column("case_id").and_then(|v| v.last().copied()).map_or(first, |v| v as u64 + 1);
+    let s = &study.sampling;
+    let facts = RunFacts {
+        version: env!("CARGO_PKG_VERSION").into(),
+        study: study.file.clone(),
+        title: study.title.clone(),
+        seed: opts.seed,
+        samples: opts.samples,
+        shard: opts.shard,
+        case_range: (first, last),
+        sampling: if s.latin_hypercube { "latin_hypercube".into() } else { "random".into() },
+        random_inputs: study.random.iter().map(|r| (r.name.clone(), r.dist.describe())).collect(),
+        correlations: s
+            .correlations
+            .iter()
+            .map(|&(i, j, r)| (study.random[i].name.clone(), study.random[j].name.clone(), r))
+            .collect(),
+        level: opts.level,
+        quantities,
+        step_s: study.solver.step_s,
+        friction_switching_speed_m_s: study.solver.friction_switching_speed_m_s,
+        target_cov: opts.target_cov,
+        wall_time_s,
+        case_steps,
+    };
+    Ok(analyse(facts, cases))
+}
+
+fn evaluate_cases(
+    study: &Study,
+    fit: &GearFit,
+    design: &Design,
+    ids: &[u64],
+    batch: &BatchOptions,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<Table> {
+    let columns = design.columns(ids);
+    let table = CaseTable::new(study, design.names.clone(), columns, "sampled inputs")?;
+    let speeds: Vec<f64> = (0..ids.len())
+        .map(|i| {
+            let s = table.study(study, i);
+            (s.striking_car.speed_m_s - s.struck_car.speed_m_s) / KMH
+        })
+        .collect();
+    let outputs = evaluate(table.len(), |i| table.setup(study, fit, i), |i| speeds[i], batch, progress);
+    let mut names = vec!["impact_speed_kmh".to_string()];
+    names.extend(table.names.iter().cloned());
+    let mut cols = vec![speeds];
+    cols.extend(table.columns.iter().cloned());
+    let body = outputs_table(&names, &cols, &outputs);
+    let mut t = Table::default();
+    t.push("case_id", Column::U64(ids.to_vec()));
+    for (n, c) in body.names.into_iter().zip(body.columns) {
+        t.push(n, c);
+    }
+    Ok(t)
+}
+
+fn ok_mask(cases: &Table) -> Vec<bool> {
+    match cases.column("status") {
+        Some(Column::Str(s)) => s.iter().map(|x| x == "ok").collect(),
+        _ => vec![],
+    }
+}
+
+/// Thresholds of a quantity: its explicit ones, or an automatic grid from 0 to the largest value
+/// seen among the cases that completed.
+fn thresholds_of(explicit: &[f64], values: &[f64], ok: &[bool]) -> Vec<f64> {
+    if !explicit.is_empty() {
+        return explicit.to_vec();
+    }
+    let max = values.iter().zip(ok).filter(|(_, o)| **o).map(|(v, _)| *v).fold(0.0, f64::max);
+    (0..GRID_POINTS).map(|i| max * i as f64 / (GRID_POINTS - 1) as f64).collect()
+}
+
+fn smallest_probability_cov(cases: &Table, quantities: &[(String, Vec<f64>)], level: f64) -> f64 {
+    let ok = ok_mask(cases);
+    let any_explicit = quantities.iter().any(|(_, t)| !t.is_empty());
+    let mut worst = f64::INFINITY;
+    let mut smallest = f64::INFINITY;
+    for (q, explicit) in quantities {
+        if any_explicit && explicit.is_empty() {
+            continue;
+        }
+        let values = cases.f64_column(q).unwrap_or_default();
+        for r in exceedance_rows(q, &thresholds_of(explicit, &values, &ok), &values, &ok, level) {
+            if r.probability < smallest {
+                smallest = r.probability;
+                let n_ok = (r.n - r.n_failed) as f64;
+                worst = if r.probability > 0.0 {
+                    ((1.0 - r.probability) / (n_ok * r.probability)).sqrt()
+                } else {
+                    f64::INFINITY
+                };
+            }
+        }
+    }
+    worst
+}
+
+/// Exceedance and fragility rows from a case table (the same for a run and for merged shards).
+pub fn analyse(facts: RunFacts, cases: Table) -> McRun {
+    let ok = ok_mask(&cases);
+    let speeds = cases.f64_column("impact_speed_kmh").unwrap_or_default();
+    let (lo, hi) = speeds.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    let lo = (lo / SPEED_BIN_KMH).floor() * SPEED_BIN_KMH;
+    let mut hi = (hi / SPEED_BIN_KMH).ceil() * SPEED_BIN_KMH;
+    if hi <= lo {
+        hi = lo + SPEED_BIN_KMH;
+    }
+    let bins = ((hi - lo) / SPEED_BIN_KMH).round() as usize;
+    let edges: Vec<f64> = (0..=bins).map(|i| lo + SPEED_BIN_KMH * i as f64).collect();
+    let mut exceedance = Vec::new();
+    let mut fragility = Vec::new();
+    for (q, explicit) in &facts.quantities {
+        let values = cases.f64_column(q).unwrap_or_default();
+        let th = thresholds_of(explicit, &values, &ok);
+        exceedance.extend(exceedance_rows(q, &th, &values, &ok, facts.level));
+        fragility.extend(fragility_rows(q, &th, &values, &ok, &speeds, &edges, facts.level));
+    }
+    McRun { facts, cases, exceedance, fragility }
+}
+
+/// `exceedance.parquet`'s table.
+pub fn exceedance_table(rows: &[ExceedanceRow]) -> Table {
+    let mut t = Table::default();
+    t.push("quantity", Column::Str(rows.iter().map(|r| r.quantity.clone()).collect()));
+    t.push("threshold", Column::F64(rows.iter().map(|r| r.threshold).collect()));
+    push_counts(&mut t, rows.iter());
+    t
+}
+
+fn push_counts<'a>(t: &mut Table, rows: impl Iterator<Item = &'a ExceedanceRow> + Clone) {
+    t.push("n", Column::U64(rows.clone().map(|r| r.n).collect()));
+    t.push("n_failed", Column::U64(rows.clone().map(|r| r.n_failed).collect()));
+    t.push("exceed_count", Column::U64(rows.clone().map(|r| r.exceed_count).collect()));
+    t.push("probability", Column::F64(rows.clone().map(|r| r.probability).collect()));
+    t.push("ci_low", Column::F64(rows.clone().map(|r| r.ci_low).collect()));
+    t.push("ci_high", Column::F64(rows.map(|r| r.ci_high).collect()));
+}
+
+/// `fragility.parquet`'s table.
+pub fn fragility_table(rows: &[FragilityRow]) -> Table {
+    let mut t = Table::default();
+    t.push("quantity", Column::Str(rows.iter().map(|r| r.quantity.clone()).collect()));
+    t.push("threshold", Column::F64(rows.iter().map(|r| r.threshold).collect()));
+    t.push("speed_low_kmh", Column::F64(rows.iter().map(|r| r.speed_low_kmh).collect()));
+    t.push("speed_high_kmh", Column::F64(rows.iter().map(|r| r.speed_high_kmh).collect()));
+    push_counts(&mut t, rows.iter().map(|r| &r.exceedance));
+    t
+}
+
+/// Writes a run's files into `dir` (each atomically).
+pub fn write_run(dir: &Path, run: &McRun) -> Result<()> {
+    use crate::io::write_table;
+    write_table(&dir.join("cases.parquet"), &run.cases)?;
+    write_table(&dir.join("exceedance.parquet"), &exceedance_table(&run.exceedance))?;
+    write_table(&dir.join("fragility.parquet"), &fragility_table(&run.fragility))?;
+    let json = serde_json::to_string_pretty(&run.facts).expect("facts serialise");
+    write_atomic(&dir.join("run.json"), json.as_bytes())?;
+    crate::report::write_summary(dir, run)
+}
+
+/// Combines the shard folders of one run into the outputs of the unsharded run.
+pub fn merge(dirs: &[&Path]) -> Result<McRun> {
+    let bad = |dir: &Path, reason: String| -> Error {
+        InputError::BadTable { file: dir.display().to_string(), reason }.into()
+    };
+    let mut shards: Vec<(RunFacts, &Path)> = Vec::new();
+    for &d in dirs {
+        let path = d.join("run.json");
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| InputError::Unreadable { file: path.display().to_string(), reason: e.to_string() })?;
+        let facts: RunFacts = serde_json::from_str(&text).map_err(|e| bad(d, format!("run.json: {e}")))?;
+        shards.push((facts, d));
+    }
+    let Some((first, _)) = shards.first().cloned() else {
+        return Err(bad(Path::new("merge"), "no shard folders given".into()));
+    };
+    let m = match first.shard {
+        Some((_, m)) => m,
+        None => return Err(bad(shards[0].1, "not a shard (run without --shard)".into())),
+    };
+    let same = |f: &RunFacts| {
+        f.study == first.study
+            && f.seed == first.seed
+            && f.samples == first.samples
+            && f.sampling == first.sampling
+            && f.random_inputs == first.random_inputs
+            && f.correlations == first.correlations
+            && f.level == first.level
+            && f.quantities == first.quantities
+            && f.step_s == first.step_s
+            && f.shard.map(|s| s.1) == Some(m)
+    };
+    for (f, d) in &shards {
+        if !same(f) {
+            return Err(bad(
+                d,
+                "belongs to a different run (study, seed, samples, sampling, thresholds or shard count differ)".into(),
+            ));
+        }
+    }
+    shards.sort_by_key(|(f, _)| f.shard.map(|s| s.0));
+    let ks: Vec<usize> = shards.iter().filter_map(|(f, _)| f.shard.map(|s| s.0)).collect();
+    if ks != (1..=m).collect::<Vec<_>>() {
+        return Err(bad(Path::new("merge"), format!("shards {ks:?} given, need each of 1..={m} exactly once")));
+    }
+    let mut cases: Option<Table> = None;
+    for (_, d) in &shards {
+        let t = read_parquet(&d.join("cases.parquet"))?;
+        match &mut cases {
+            None => cases = Some(t),
+            Some(all) => all.append(t).map_err(|e| bad(d, e))?,
+        }
+    }
+    let facts = RunFacts {
+        shard: None,
+        case_range: (0, first.samples as u64),
+        wall_time_s: shards.iter().map(|(f, _)| f.wall_time_s).sum(),
+        case_steps: shards.iter().map(|(f, _)| f.case_steps).sum(),
+        ..first
+    };
+    Ok(analyse(facts, cases.expect("at least one shard")))
+}

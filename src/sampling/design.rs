@@ -1,0 +1,125 @@
+//! Sampling designs over a study's random inputs, reproducible case by case.
+//!
+//! Case `i`'s inputs depend only on `(seed, i)`: each case draws from its own ChaCha20 stream
+//! (`seed` as key, the case id as stream number), so any thread count, batch size or shard gives
+//! the same values. Three designs:
+//! - plain random sampling: `u_k` uniform in (0, 1) from the case's stream, `x_k = Q_k(u_k)`;
+//! - Latin hypercube (`[sampling] method = "latin_hypercube"`): `u_ik = (π_k(i) + v_ik)/N` with
+//!   `π_k` a random permutation of `0..N` drawn from stream `2^63 + k` of the same key, and `v_ik`
+//!   uniform from the case's stream; every one of the `N` equal-probability strata of every input
+//!   holds exactly one case;
+//! - Gaussian copula (`[[sampling.correlation]]`, Spearman ρ_s): the Pearson correlation of the
+//!   normal scores is `ρ = 2 sin(π ρ_s / 6)`, which gives exactly rank correlation ρ_s; with `L`
+//!   its Cholesky factor (faer), `z = L ε` with `ε` standard normal (rand_distr) from the case's
+//!   stream, `u = Φ(z)`, `x_k = Q_k(u_k)`.
+//!
+//! `Q_k` is the input's quantile function ([`Dist::quantile`]).
+
+use super::dist::Dist;
+use crate::error::InputError;
+use crate::study::Study;
+use faer::{Mat, Side};
+use rand::{Rng, RngExt, SeedableRng};
+use rand_chacha::ChaCha20Rng;
+use rand_distr::StandardNormal;
+use statrs::distribution::{ContinuousCDF, Normal};
+
+/// A design: how to draw the random inputs of case `i`.
+#[derive(Debug, Clone)]
+pub struct Design {
+    pub names: Vec<String>,
+    dists: Vec<Dist>,
+    seed: u64,
+    /// Per input, a permutation of `0..n` (Latin hypercube only).
+    lhs: Option<Vec<Vec<u32>>>,
+    /// Lower Cholesky factor of the normal-score correlation (copula only), row-major.
+    chol: Option<Vec<Vec<f64>>>,
+    n: usize,
+}
+
+fn uniform_open(rng: &mut ChaCha20Rng) -> f64 {
+    // (k + 1/2) / 2^53 for a 53-bit k: strictly inside (0, 1), so every quantile is finite.
+    ((rng.next_u64() >> 11) as f64 + 0.5) * (1.0 / (1u64 << 53) as f64)
+}
+
+impl Design {
+    /// The design of `study`'s random inputs for `n` cases with `seed`.
+    pub fn new(study: &Study, seed: u64, n: usize) -> Result<Design, InputError> {
+        let names: Vec<String> = study.random.iter().map(|r| r.name.clone()).collect();
+        let dists: Vec<Dist> = study.random.iter().map(|r| r.dist.clone()).collect();
+        let d = names.len();
+        let s = &study.sampling;
+        if s.latin_hypercube && !s.correlations.is_empty() {
+            return Err(InputError::BadTable {
+                file: study.file.clone(),
+                reason: "sampling.correlation cannot be combined with method = \"latin_hypercube\" here; use random sampling for correlated inputs".into(),
+            });
+        }
+        let lhs = s.latin_hypercube.then(|| {
+            (0..d)
+                .map(|k| {
+                    let mut rng = ChaCha20Rng::seed_from_u64(seed);
+                    rng.set_stream((1u64 << 63) | k as u64);
+                    let mut p: Vec<u32> = (0..n as u32).collect();
+                    for i in (1..n).rev() {
+                        let j = rng.random_range(0..=i);
+                        p.swap(i, j);
+                    }
+                    p
+                })
+                .collect()
+        });
+        let chol = if s.correlations.is_empty() {
+            None
+        } else {
+            let mut r = Mat::<f64>::identity(d, d);
+            for &(i, j, rho_s) in &s.correlations {
+                let rho = 2.0 * (std::f64::consts::PI * rho_s / 6.0).sin();
+                r[(i, j)] = rho;
+                r[(j, i)] = rho;
+            }
+            let llt = r.llt(Side::Lower).map_err(|_| InputError::BadTable {
+                file: study.file.clone(),
+                reason: "sampling.correlation: the rank correlations are inconsistent (the correlation matrix is not positive definite)".into(),
+            })?;
+            let l = llt.L();
+            Some((0..d).map(|i| (0..d).map(|j| if j <= i { l[(i, j)] } else { 0.0 }).collect()).collect())
+        };
+        Ok(Design { names, dists, seed, lhs, chol, n })
+    }
+
+    /// Number of random inputs.
+    pub fn dims(&self) -> usize {
+        self.names.len()
+    }
+
+    /// The random inputs of case `case_id` (file units, in [`Design::names`] order).
+    pub fn sample(&self, case_id: u64) -> Vec<f64> {
+        let mut rng = ChaCha20Rng::seed_from_u64(self.seed);
+        rng.set_stream(case_id);
+        let d = self.dims();
+        let u: Vec<f64> = match (&self.lhs, &self.chol) {
+            (Some(perms), _) => {
+                perms.iter().map(|p| (p[case_id as usize] as f64 + uniform_open(&mut rng)) / self.n as f64).collect()
+            }
+            (None, Some(l)) => {
+                let eps: Vec<f64> = (0..d).map(|_| rng.sample(StandardNormal)).collect();
+                let phi = Normal::standard();
+                (0..d)
+                    .map(|i| {
+                        let z: f64 = (0..=i).map(|j| l[i][j] * eps[j]).sum();
+                        phi.cdf(z).clamp(f64::MIN_POSITIVE, 1.0 - f64::EPSILON)
+                    })
+                    .collect()
+            }
+            (None, None) => (0..d).map(|_| uniform_open(&mut rng)).collect(),
+        };
+        u.iter().zip(&self.dists).map(|(&u, dist)| dist.quantile(u)).collect()
+    }
+
+    /// Columns of inputs for the cases `ids` (`columns[k][row]`).
+    pub fn columns(&self, ids: &[u64]) -> Vec<Vec<f64>> {
+        let rows: Vec<Vec<f64>> = ids.iter().map(|&i| self.sample(i)).collect();
+        (0..self.dims()).map(|k| rows.iter().map(|r| r[k]).collect()).collect()
+    }
+}
