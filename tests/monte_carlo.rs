@@ -1,0 +1,272 @@
+//! Monte Carlo runs against answers known in advance: an exceedance probability fixed by the
+//! deterministic model, the coverage of the Clopper–Pearson interval, the stratification of the
+//! Latin hypercube, the rank correlation of the copula; and reproducibility across threads, batch
+//! sizes and shards, with the documented Parquet schema.
+
+use railimpact::fit::GearFit;
+use railimpact::io::table::{read_parquet, to_parquet};
+use railimpact::io::Column;
+use railimpact::kernel::{setup, simulate, BatchOptions};
+use railimpact::mc::{self, McOptions, McRun};
+use railimpact::sampling::design::Design;
+use railimpact::stats::clopper_pearson;
+use railimpact::study::{curves::KMH, load_study, Study};
+use rand::{Rng, SeedableRng};
+use std::path::{Path, PathBuf};
+
+fn paper_case1(set: &[&str]) -> Study {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/paper_case1.toml");
+    load_study(&path, &set.iter().map(|s| s.to_string()).collect::<Vec<_>>()).expect("study")
+}
+
+fn options(samples: usize, seed: u64) -> McOptions {
+    McOptions {
+        samples,
+        seed,
+        shard: None,
+        target_cov: None,
+        level: 0.95,
+        extra_thresholds: vec![],
+        batch: BatchOptions::default(),
+    }
+}
+
+fn run(study: &Study, opts: &McOptions) -> McRun {
+    mc::run(study, opts, &|_| {}).expect("run")
+}
+
+#[test]
+fn exceedance_estimate_covers_the_probability_known_from_the_deterministic_model() {
+    // Only the impact speed is random, uniform on [5, 8] km/h; slip grows with speed, so
+    // P(slip > s) = P(v > v*) = (8 − v*)/3 with v* the speed whose slip is s (bisection).
+    let study = paper_case1(&["striking_car.speed_kmh={ dist = \"uniform\", min = 5.0, max = 8.0 }"]);
+    let fit = GearFit::fit(&study.draft_gear.loops, "mt2").unwrap();
+    let slip_at = |v: f64| {
+        let mut s = study.clone();
+        s.striking_car.speed_m_s = v * KMH;
+        simulate(&setup(&s, &fit)).slip_lading_m[1]
+    };
+    let s_limit = 0.2;
+    let (mut lo, mut hi) = (5.0, 8.0);
+    assert!(slip_at(lo) < s_limit && slip_at(hi) > s_limit);
+    for _ in 0..40 {
+        let mid = 0.5 * (lo + hi);
+        if slip_at(mid) > s_limit {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    let exact = (8.0 - 0.5 * (lo + hi)) / 3.0;
+    let mut opts = options(1200, 42);
+    opts.extra_thresholds = vec![("slip_lading_2_m".into(), s_limit)];
+    let r = run(&study, &opts);
+    let row = r.exceedance.iter().find(|e| e.quantity == "slip_lading_2_m" && e.threshold == s_limit).unwrap();
+    assert_eq!(row.n, 1200);
+    assert_eq!(row.n_failed, 0);
+    assert!(
+        row.ci_low <= exact && exact <= row.ci_high,
+        "exact {exact} outside [{}, {}] (p̂ = {})",
+        row.ci_low,
+        row.ci_high,
+        row.probability
+    );
+    let sd = (exact * (1.0 - exact) / 1200.0).sqrt();
+    assert!((row.probability - exact).abs() < 4.0 * sd, "p̂ {} vs {exact}", row.probability);
+}
+
+#[test]
+fn clopper_pearson_covers_a_known_bernoulli_probability_at_about_the_stated_level() {
+    let mut rng = rand_chacha::ChaCha20Rng::seed_from_u64(7);
+    for (p, n) in [(0.1, 50u64), (0.01, 400), (0.5, 20)] {
+        let reps = 4000;
+        let mut covered = 0;
+        for _ in 0..reps {
+            let k = (0..n).filter(|_| ((rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64) < p).count() as u64;
+            let (lo, hi) = clopper_pearson(k, n, 0.95);
+            if lo <= p && p <= hi {
+                covered += 1;
+            }
+        }
+        let coverage = covered as f64 / reps as f64;
+        // Exact intervals are conservative: coverage at least the level (less Monte Carlo error
+        // of ±0.007 at 2 sd), and not absurdly wide.
+        assert!((0.943..=0.995).contains(&coverage), "p = {p}, n = {n}: coverage {coverage}");
+    }
+}
+
+#[test]
+fn latin_hypercube_puts_one_case_in_each_stratum_and_the_copula_gives_the_rank_correlation() {
+    let study = paper_case1(&[
+        "striking_car.speed_kmh={ dist = \"uniform\", min = 5.0, max = 8.0 }",
+        "lading.lower.mu={ dist = \"uniform\", min = 0.3, max = 0.5 }",
+        "sampling.method=\"latin_hypercube\"",
+    ]);
+    let n = 500;
+    let d = Design::new(&study, 3, n).unwrap();
+    let cols = d.columns(&(0..n as u64).collect::<Vec<_>>());
+    for (k, (lo, hi)) in [(5.0, 8.0), (0.3, 0.5)].iter().enumerate() {
+        let mut strata: Vec<usize> = cols[k].iter().map(|x| ((x - lo) / (hi - lo) * n as f64) as usize).collect();
+        strata.sort();
+        assert_eq!(strata, (0..n).collect::<Vec<_>>(), "input {k}");
+    }
+    // Gaussian copula with Spearman 0.6 between the two mu.
+    let mut s = paper_case1(&[
+        "lading.lower.mu={ dist = \"lognormal\", mean = 0.4, cov = 0.2 }",
+        "lading.upper.mu={ dist = \"uniform\", min = 0.2, max = 0.4 }",
+    ]);
+    s.sampling.correlations = vec![(0, 1, 0.6)];
+    let n = 4000;
+    let d = Design::new(&s, 11, n).unwrap();
+    let cols = d.columns(&(0..n as u64).collect::<Vec<_>>());
+    let rank = |v: &[f64]| {
+        let mut idx: Vec<usize> = (0..v.len()).collect();
+        idx.sort_by(|&a, &b| v[a].total_cmp(&v[b]));
+        let mut r = vec![0.0; v.len()];
+        for (pos, &i) in idx.iter().enumerate() {
+            r[i] = pos as f64;
+        }
+        r
+    };
+    let (ra, rb) = (rank(&cols[0]), rank(&cols[1]));
+    let m = (n as f64 - 1.0) / 2.0;
+    let cov: f64 = ra.iter().zip(&rb).map(|(a, b)| (a - m) * (b - m)).sum();
+    let var: f64 = ra.iter().map(|a| (a - m) * (a - m)).sum();
+    let spearman = cov / var;
+    assert!((spearman - 0.6).abs() < 0.03, "spearman {spearman}");
+    // The marginals are untouched: the uniform stays within its bounds with its mean.
+    let mean_b = cols[1].iter().sum::<f64>() / n as f64;
+    assert!(cols[1].iter().all(|x| (0.2..=0.4).contains(x)) && (mean_b - 0.3).abs() < 0.005);
+}
+
+fn small_study() -> Study {
+    paper_case1(&[
+        "striking_car.speed_kmh={ dist = \"truncnormal\", mean = 6.0, sd = 1.0, min = 4.0, max = 8.5 }",
+        "lading.lower.mu={ dist = \"lognormal\", mean = 0.4, cov = 0.2 }",
+        "lading.upper.mass_t={ dist = \"triangular\", min = 20.0, mode = 28.0, max = 32.0 }",
+        "thresholds.slip_lading_2_m=[0.1, 0.2]",
+    ])
+}
+
+fn parquet_bytes(r: &McRun) -> [Vec<u8>; 3] {
+    [
+        to_parquet(&r.cases).unwrap(),
+        to_parquet(&mc::exceedance_table(&r.exceedance)).unwrap(),
+        to_parquet(&mc::fragility_table(&r.fragility)).unwrap(),
+    ]
+}
+
+#[test]
+fn outputs_are_bit_identical_across_threads_batch_sizes_and_shards() {
+    let study = small_study();
+    let n = 45;
+    let base_opts = options(n, 2026);
+    let one =
+        run(&study, &McOptions { batch: BatchOptions { threads: Some(1), ..Default::default() }, ..base_opts.clone() });
+    let reference = parquet_bytes(&one);
+    for batch in [
+        BatchOptions { threads: Some(2), ..Default::default() },
+        BatchOptions { threads: Some(2), chunk_cases: 5, ..Default::default() },
+        BatchOptions { threads: Some(1), chunk_cases: 64, sort_by_key: false, ..Default::default() },
+    ] {
+        let other = run(&study, &McOptions { batch, ..base_opts.clone() });
+        assert!(parquet_bytes(&other) == reference, "{batch:?}");
+    }
+    // Three shards, written and merged, give the unsharded files.
+    let dir = tempfile::tempdir().unwrap();
+    let shard_dirs: Vec<PathBuf> = (1..=3)
+        .map(|k| {
+            let r = run(&study, &McOptions { shard: Some((k, 3)), ..base_opts.clone() });
+            let d = dir.path().join(format!("shard{k}"));
+            mc::write_run(&d, &r).unwrap();
+            d
+        })
+        .collect();
+    // Merge in a scrambled order: the shard numbers, not the argument order, decide.
+    let order = [&shard_dirs[2], &shard_dirs[0], &shard_dirs[1]];
+    let merged = mc::merge(&order.iter().map(|p| p.as_path()).collect::<Vec<_>>()).unwrap();
+    assert!(parquet_bytes(&merged) == reference, "merged shards differ from one run");
+    let out = dir.path().join("merged");
+    mc::write_run(&out, &merged).unwrap();
+    let single = dir.path().join("single");
+    mc::write_run(&single, &one).unwrap();
+    for f in ["cases.parquet", "exceedance.parquet", "fragility.parquet"] {
+        assert_eq!(std::fs::read(out.join(f)).unwrap(), std::fs::read(single.join(f)).unwrap(), "{f}");
+    }
+    // A missing shard is refused.
+    let two: Vec<&Path> = shard_dirs[..2].iter().map(|p| p.as_path()).collect();
+    assert!(mc::merge(&two).is_err());
+}
+
+#[test]
+fn outputs_read_back_with_the_documented_schema() {
+    let study = small_study();
+    let dir = tempfile::tempdir().unwrap();
+    let r = run(&study, &options(20, 5));
+    mc::write_run(dir.path(), &r).unwrap();
+    let cases = read_parquet(&dir.path().join("cases.parquet")).unwrap();
+    assert_eq!(cases.rows(), 20);
+    assert!(matches!(cases.column("case_id"), Some(Column::U64(v)) if v == &(0..20).collect::<Vec<u64>>()));
+    for name in [
+        "striking_car.speed_kmh",
+        "lading.lower.mu",
+        "lading.upper.mass_t",
+        "impact_speed_kmh",
+        "slip_lading_1_m",
+        "slip_lading_2_m",
+        "slip_on_support_2_m",
+        "peak_coupler_force_n",
+        "energy_residual_j",
+    ] {
+        assert!(matches!(cases.column(name), Some(Column::F64(_))), "cases.parquet: {name}");
+    }
+    assert!(matches!(cases.column("status"), Some(Column::Str(_))));
+    let exc = read_parquet(&dir.path().join("exceedance.parquet")).unwrap();
+    let expected = ["quantity", "threshold", "n", "n_failed", "exceed_count", "probability", "ci_low", "ci_high"];
+    assert_eq!(exc.names, expected);
+    assert!(matches!(exc.column("n"), Some(Column::U64(_))) && matches!(exc.column("quantity"), Some(Column::Str(_))));
+    let q = match exc.column("quantity") {
+        Some(Column::Str(q)) => q.clone(),
+        _ => unreachable!(),
+    };
+    // Defaults: each lading's slip to the car, the stacked lading's slip, the coupler force.
+    for name in ["slip_lading_1_m", "slip_lading_2_m", "slip_on_support_2_m", "peak_coupler_force_n"] {
+        assert!(q.iter().any(|x| x == name), "{name} missing from exceedance");
+    }
+    let frag = read_parquet(&dir.path().join("fragility.parquet")).unwrap();
+    assert_eq!(
+        frag.names,
+        [
+            "quantity",
+            "threshold",
+            "speed_low_kmh",
+            "speed_high_kmh",
+            "n",
+            "n_failed",
+            "exceed_count",
+            "probability",
+            "ci_low",
+            "ci_high"
+        ]
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("run.json")).unwrap()).unwrap();
+    assert_eq!(json["seed"], 5);
+    assert!(std::fs::read_to_string(dir.path().join("summary.md")).unwrap().contains("Exceedance probabilities"));
+    for svg in ["exceedance.svg", "fragility.svg", "inputs.svg"] {
+        assert!(dir.path().join(svg).is_file(), "{svg}");
+    }
+}
+
+#[test]
+fn target_cov_stops_early_once_the_smallest_probability_is_precise_enough() {
+    let study = small_study();
+    let mut opts = options(100_000, 9);
+    opts.target_cov = Some(0.2);
+    let r = run(&study, &opts);
+    let n = r.cases.rows();
+    assert!(n < 100_000 && n % 1024 == 0, "{n} cases");
+    // The smallest requested probability (a slip_lading_2_m threshold) meets the target.
+    let p = r.exceedance.iter().filter(|e| e.quantity == "slip_lading_2_m").map(|e| e.probability).fold(1.0, f64::min);
+    assert!(((1.0 - p) / (n as f64 * p)).sqrt() <= 0.2, "p = {p}, n = {n}");
+}
