@@ -105,6 +105,18 @@ impl Dist {
             "truncnormal" => {
                 let (mean, sd, min, max) = (num(t, "mean")?, positive(t, "sd")?, num(t, "min")?, num(t, "max")?);
                 ordered(min, max)?;
+                // Far in the upper tail both CDF values round to (nearly) 1 and the quantiles and
+                // the mean are lost (the mean came out NaN, reported as a NaN the file never had).
+                let n = Normal::standard();
+                let (a, b) = (n.cdf((min - mean) / sd), n.cdf((max - mean) / sd));
+                if !(b - a > 1e-10 * b) {
+                    return Err((
+                        "mean".into(),
+                        format!(
+                            "= {mean}: [min, max] = [{min}, {max}] lies too far in the tail of normal(mean {mean}, sd {sd}) (or is too narrow) to be sampled accurately; move the mean towards the interval or use uniform"
+                        ),
+                    ));
+                }
                 Dist::TruncNormal { mean, sd, min, max }
             }
             "lognormal" => Dist::LogNormal { mean: positive(t, "mean")?, cov: positive(t, "cov")? },
@@ -127,7 +139,17 @@ impl Dist {
                 ordered(min, max)?;
                 Dist::Beta { alpha, beta, min, max }
             }
-            "weibull" => Dist::Weibull { shape: positive(t, "shape")?, scale: positive(t, "scale")? },
+            "weibull" => {
+                let (shape, scale) = (positive(t, "shape")?, positive(t, "scale")?);
+                let m = scale * gamma(1.0 + 1.0 / shape);
+                if !m.is_finite() {
+                    return Err((
+                        "shape".into(),
+                        format!("= {shape}: too small, the mean scale·Γ(1 + 1/shape) overflows"),
+                    ));
+                }
+                Dist::Weibull { shape, scale }
+            }
             _ => {
                 let (values, weights) = (numbers(t, "values")?, numbers(t, "weights")?);
                 if values.len() != weights.len() {

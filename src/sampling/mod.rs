@@ -7,6 +7,7 @@
 
 pub mod design;
 pub mod dist;
+pub mod saltelli;
 
 use crate::error::InputError;
 use crate::fit::GearFit;

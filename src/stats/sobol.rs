@@ -1,0 +1,91 @@
+//! Sobol' indices from a Saltelli design: first-order by the Saltelli (2010) estimator,
+//! total by Jansen's (1999), with seeded percentile-bootstrap intervals.
+//!
+//! With `f_A`, `f_B`, `f_AB⁽ⁱ⁾` the model outputs on the design's rows and `V` the variance of
+//! `f_A ∪ f_B`:
+//! - `S1_i = (1/N) Σ_j f_B,j (f_AB⁽ⁱ⁾,j − f_A,j) / V` (Saltelli et al. 2010, table 2 (b));
+//! - `ST_i = (1/2N) Σ_j (f_A,j − f_AB⁽ⁱ⁾,j)² / V` (Jansen 1999; Saltelli et al. 2010, table 2 (f)).
+//!
+//! The bootstrap resamples the `N` blocks `j` with replacement `B` times (ChaCha20, seeded) and
+//! takes the `(1 ± L)/2` percentiles. An output with zero variance has no indices: `None`.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha20Rng;
+
+/// Indices of one input with their intervals.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SobolIndex {
+    pub s1: f64,
+    pub s1_low: f64,
+    pub s1_high: f64,
+    pub st: f64,
+    pub st_low: f64,
+    pub st_high: f64,
+}
+
+fn estimate(fa: &[f64], fb: &[f64], fab: &[Vec<f64>], rows: &[usize]) -> Option<Vec<(f64, f64)>> {
+    let n = rows.len() as f64;
+    let all = rows.iter().flat_map(|&j| [fa[j], fb[j]]);
+    let mean = all.clone().sum::<f64>() / (2.0 * n);
+    let var = all.map(|v| (v - mean) * (v - mean)).sum::<f64>() / (2.0 * n - 1.0);
+    if !(var > 0.0) || !var.is_finite() {
+        return None;
+    }
+    Some(
+        fab.iter()
+            .map(|fi| {
+                let s1 = rows.iter().map(|&j| fb[j] * (fi[j] - fa[j])).sum::<f64>() / n / var;
+                let st = rows.iter().map(|&j| (fa[j] - fi[j]).powi(2)).sum::<f64>() / (2.0 * n) / var;
+                (s1, st)
+            })
+            .collect(),
+    )
+}
+
+fn percentile(sorted: &[f64], q: f64) -> f64 {
+    let pos = q * (sorted.len() - 1) as f64;
+    let (lo, hi) = (pos.floor() as usize, pos.ceil() as usize);
+    sorted[lo] + (sorted[hi] - sorted[lo]) * (pos - lo as f64)
+}
+
+/// Sobol' indices of each input for one output; `None` when the output does not vary.
+pub fn sobol_indices(
+    fa: &[f64],
+    fb: &[f64],
+    fab: &[Vec<f64>],
+    bootstrap: usize,
+    level: f64,
+    seed: u64,
+) -> Option<Vec<SobolIndex>> {
+    let n = fa.len();
+    let all: Vec<usize> = (0..n).collect();
+    let point = estimate(fa, fb, fab, &all)?;
+    let mut rng = ChaCha20Rng::seed_from_u64(seed);
+    let mut reps: Vec<Vec<(f64, f64)>> = Vec::with_capacity(bootstrap);
+    let mut rows = vec![0usize; n];
+    for _ in 0..bootstrap {
+        for r in rows.iter_mut() {
+            *r = (rng.next_u64() % n as u64) as usize;
+        }
+        if let Some(e) = estimate(fa, fb, fab, &rows) {
+            reps.push(e);
+        }
+    }
+    let (qlo, qhi) = ((1.0 - level) / 2.0, (1.0 + level) / 2.0);
+    Some(
+        point
+            .iter()
+            .enumerate()
+            .map(|(i, &(s1, st))| {
+                let mut a: Vec<f64> = reps.iter().map(|r| r[i].0).collect();
+                let mut b: Vec<f64> = reps.iter().map(|r| r[i].1).collect();
+                a.sort_by(f64::total_cmp);
+                b.sort_by(f64::total_cmp);
+                let band =
+                    |v: &[f64], x: f64| if v.is_empty() { (x, x) } else { (percentile(v, qlo), percentile(v, qhi)) };
+                let ((s1_low, s1_high), (st_low, st_high)) = (band(&a, s1), band(&b, st));
+                SobolIndex { s1, s1_low, s1_high, st, st_low, st_high }
+            })
+            .collect(),
+    )
+}
