@@ -27,7 +27,7 @@ fn progress_bar(n: usize, quiet: bool) -> ProgressBar {
 }
 
 fn input_error(arg: &str, reason: &str) -> anyhow::Error {
-    railimpact::InputError::BadOverride { arg: arg.to_string(), reason: reason.to_string() }.into()
+    railimpact::InputError::BadArgument { arg: arg.to_string(), reason: reason.to_string() }.into()
 }
 
 /// Arguments of `railimpact run`.
@@ -80,10 +80,7 @@ pub fn run(a: RunArgs) -> anyhow::Result<()> {
             None => return Err(input_error(&format!("--threshold {t}"), "must be NAME=VALUE with a finite number")),
         }
     }
-    let out = a.out.clone().unwrap_or_else(|| {
-        let stem = a.study.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "run".into());
-        std::path::PathBuf::from("results/mc").join(stem)
-    });
+    let out = a.out.clone().unwrap_or_else(|| default_out(&a.study, "mc"));
     let opts = railimpact::mc::McOptions {
         samples: a.samples,
         seed: a.seed,
@@ -105,6 +102,72 @@ pub fn run(a: RunArgs) -> anyhow::Result<()> {
             f.wall_time_s,
             result.cases.rows() as f64 / f.wall_time_s,
             f.case_steps as f64 / f.wall_time_s,
+            out.display()
+        );
+    }
+    Ok(())
+}
+
+fn parse_thresholds(args: &[String]) -> anyhow::Result<Vec<(String, f64)>> {
+    let mut extra = Vec::new();
+    for t in args {
+        let parsed = t
+            .split_once('=')
+            .and_then(|(n, v)| Some((n.trim().to_string(), v.trim().parse::<f64>().ok().filter(|v| v.is_finite())?)));
+        match parsed {
+            Some(p) => extra.push(p),
+            None => return Err(input_error(&format!("--threshold {t}"), "must be NAME=VALUE with a finite number")),
+        }
+    }
+    Ok(extra)
+}
+
+fn default_out(study: &Path, folder: &str) -> std::path::PathBuf {
+    let stem = study.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "run".into());
+    std::path::PathBuf::from("results").join(folder).join(stem)
+}
+
+/// Arguments of `railimpact sensitivity`.
+pub struct SensArgs {
+    pub study: std::path::PathBuf,
+    pub samples: usize,
+    pub seed: u64,
+    pub out: Option<std::path::PathBuf>,
+    pub bootstrap: usize,
+    pub level: f64,
+    pub threshold: Vec<String>,
+    pub set: Vec<String>,
+    pub threads: Option<usize>,
+    pub quiet: bool,
+}
+
+pub fn sensitivity(a: SensArgs) -> anyhow::Result<()> {
+    let study = load_study(&a.study, &a.set)?;
+    if !(a.level > 0.0 && a.level < 1.0) {
+        return Err(input_error(&format!("--level {}", a.level), "must lie in (0, 1)"));
+    }
+    if a.threads == Some(0) {
+        return Err(input_error("--threads 0", "must be >= 1"));
+    }
+    let opts = railimpact::sensitivity::SensOptions {
+        samples: a.samples,
+        seed: a.seed,
+        bootstrap: a.bootstrap,
+        level: a.level,
+        extra_thresholds: parse_thresholds(&a.threshold)?,
+        batch: BatchOptions { threads: a.threads, ..Default::default() },
+    };
+    let out = a.out.clone().unwrap_or_else(|| default_out(&a.study, "sensitivity"));
+    let bar = progress_bar(a.samples * (study.random.len() + 2), a.quiet);
+    let result = railimpact::sensitivity::run(&study, &opts, &|k| bar.inc(k as u64))?;
+    bar.finish_and_clear();
+    railimpact::sensitivity::write_report(&out, &result)?;
+    if !a.quiet {
+        eprintln!(
+            "{} runs in {:.2} s ({:.3e} case-steps/s); wrote {}/sobol.parquet, regression.parquet, report.md, sobol.svg",
+            result.runs,
+            result.wall_time_s,
+            result.case_steps as f64 / result.wall_time_s,
             out.display()
         );
     }
@@ -210,9 +273,7 @@ pub fn eval(
     let (names, columns) = read_cases(cases)?;
     let table = CaseTable::new(&study, names, columns, &cases.display().to_string())?;
     if threads == Some(0) {
-        return Err(
-            railimpact::InputError::BadOverride { arg: "--threads 0".into(), reason: "must be >= 1".into() }.into()
-        );
+        return Err(input_error("--threads 0", "must be >= 1"));
     }
     let n = table.len();
     let bar = progress_bar(n, quiet);

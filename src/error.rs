@@ -28,6 +28,8 @@ pub enum InputError {
     BadTable { file: String, reason: String },
     #[error("{file}: key `{key}` {reason}")]
     BadDistribution { file: String, key: String, reason: String },
+    #[error("{arg}: {reason}")]
+    BadArgument { arg: String, reason: String },
     #[error("--set {arg}: {reason}")]
     BadOverride { arg: String, reason: String },
 }

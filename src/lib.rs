@@ -18,6 +18,7 @@ pub mod model;
 pub mod paper;
 pub mod report;
 pub mod sampling;
+pub mod sensitivity;
 pub mod stats;
 pub mod study;
 

@@ -112,6 +112,33 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Sensitivity report: Sobol' indices (bootstrap intervals) and SRC/SRRC for each output.
+    Sensitivity {
+        study: PathBuf,
+        /// Base sample size N (N (d + 2) model runs for d random inputs).
+        #[arg(long)]
+        samples: usize,
+        #[arg(long)]
+        seed: u64,
+        /// Output folder (default: results/sensitivity/<study name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Bootstrap resamples for the intervals.
+        #[arg(long, default_value_t = 1000)]
+        bootstrap: usize,
+        /// Confidence level of the intervals.
+        #[arg(long, default_value_t = 0.95)]
+        level: f64,
+        /// Add a threshold whose exceedance indicator gets indices too (repeatable).
+        #[arg(long = "threshold", value_name = "NAME=VALUE")]
+        threshold: Vec<String>,
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<String>,
+        #[arg(long)]
+        threads: Option<usize>,
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Combine the shard folders of one run into the outputs of the unsharded run.
     Merge {
         /// The shard folders.
@@ -162,6 +189,20 @@ fn main() -> ExitCode {
             })
         }
         Command::Merge { dirs, out } => commands::merge(&dirs, &out),
+        Command::Sensitivity { study, samples, seed, out, bootstrap, level, threshold, set, threads, quiet } => {
+            commands::sensitivity(commands::SensArgs {
+                study,
+                samples,
+                seed,
+                out,
+                bootstrap,
+                level,
+                threshold,
+                set,
+                threads,
+                quiet,
+            })
+        }
         Command::Convergence { study, set, reference_step_s, tolerance_mm, out } => {
             commands::convergence(&study, &set, reference_step_s, tolerance_mm, out.as_deref())
         }

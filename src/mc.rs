@@ -80,7 +80,7 @@ pub struct McRun {
 
 /// The quantities reported: each lading's slip to the car, each stacked lading's slip on the one
 /// below, the peak coupler force, and anything with thresholds; explicit thresholds attached.
-fn quantities(study: &Study, extra: &[(String, f64)]) -> Result<Vec<(String, Vec<f64>)>> {
+pub fn quantities(study: &Study, extra: &[(String, f64)]) -> Result<Vec<(String, Vec<f64>)>> {
     let outputs = output_names(study);
     let mut q: Vec<(String, Vec<f64>)> = Vec::new();
     for (j, l) in study.ladings.iter().enumerate() {
@@ -146,7 +146,7 @@ pub fn run(study: &Study, opts: &McOptions, progress: &(dyn Fn(usize) + Sync)) -
         return Err(bad("no parameter is random: give one as a distribution, e.g. speed_kmh = { dist = \"uniform\", min = 5.0, max = 8.0 }".into()));
     }
     if opts.samples == 0 {
-        return Err(InputError::BadOverride { arg: "--samples 0".into(), reason: "must be >= 1".into() }.into());
+        return Err(InputError::BadArgument { arg: "--samples 0".into(), reason: "must be >= 1".into() }.into());
     }
     if opts.target_cov.is_some() && (opts.shard.is_some() || study.sampling.latin_hypercube) {
         return Err(bad(

@@ -265,7 +265,7 @@ fn target_cov_stops_early_once_the_smallest_probability_is_precise_enough() {
     opts.target_cov = Some(0.2);
     let r = run(&study, &opts);
     let n = r.cases.rows();
-    assert!(n < 100_000 && n % 1024 == 0, "{n} cases");
+    assert!(n < 100_000 && n.is_multiple_of(1024), "{n} cases");
     // The smallest requested probability (a slip_lading_2_m threshold) meets the target.
     let p = r.exceedance.iter().filter(|e| e.quantity == "slip_lading_2_m").map(|e| e.probability).fold(1.0, f64::min);
     assert!(((1.0 - p) / (n as f64 * p)).sqrt() <= 0.2, "p = {p}, n = {n}");

@@ -38,6 +38,7 @@ fn ishigami_indices_match_the_analytic_values() {
 }
 
 #[test]
+#[allow(clippy::needless_range_loop)]
 fn linear_model_src_squared_equals_s1_and_a_null_input_has_no_index() {
     // y = 3 x0 + 1 x1 + 0 x2, x_i ~ U(0, 1): S1 = 9/10, 1/10, 0 = SRC².
     let n = 8192;
@@ -76,6 +77,6 @@ fn bootstrap_intervals_narrow_as_n_grows_and_repeat_with_the_seed() {
 fn a_constant_output_has_no_indices() {
     let n = 64;
     let z = vec![1.5; n];
-    assert!(sobol_indices(&z, &z, &[z.clone()], 10, 0.95, 1).is_none());
+    assert!(sobol_indices(&z, &z, std::slice::from_ref(&z), 10, 0.95, 1).is_none());
     assert!(regression(&[vec![0.0, 1.0, 2.0]], &[2.0, 2.0, 2.0]).is_none());
 }

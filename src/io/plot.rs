@@ -112,3 +112,78 @@ fn draw(svg: &mut String, size: (u32, u32), panels: &[Panel], rows: usize, cols:
     root.present().map_err(|e| e.to_string())?;
     Ok(())
 }
+
+/// One bar-chart panel: a group of bars per category, one bar per series.
+#[derive(Debug, Clone)]
+pub struct BarPanel {
+    pub title: String,
+    pub y_label: String,
+    pub categories: Vec<String>,
+    pub series: Vec<(String, Vec<f64>)>,
+}
+
+/// Draws bar-chart panels, one per row, into an SVG file.
+pub fn write_bars(path: &Path, panels: &[BarPanel]) -> Result<()> {
+    let mut svg = String::new();
+    let size = (900, 320 * panels.len().max(1) as u32);
+    draw_bars(&mut svg, size, panels)
+        .map_err(|e| Error::Output { path: path.to_path_buf(), reason: format!("drawing failed: {e}") })?;
+    write_atomic(path, svg.as_bytes())
+}
+
+fn draw_bars(svg: &mut String, size: (u32, u32), panels: &[BarPanel]) -> Result<(), String> {
+    let root = SVGBackend::with_string(svg, size).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let areas = root.split_evenly((panels.len().max(1), 1));
+    for (panel, area) in panels.iter().zip(areas.iter()) {
+        let n = panel.categories.len().max(1);
+        let top = panel.series.iter().flat_map(|(_, v)| v.iter().copied()).fold(0.0_f64, f64::max).max(0.05) * 1.1;
+        let bottom = panel.series.iter().flat_map(|(_, v)| v.iter().copied()).fold(0.0_f64, f64::min).min(0.0);
+        let cats = panel.categories.clone();
+        let mut chart = ChartBuilder::on(area)
+            .caption(&panel.title, ("sans-serif", 18))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(56)
+            .build_cartesian_2d(-0.5..(n as f64 - 0.5), bottom..top)
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_labels(n)
+            .x_label_formatter(&|x| {
+                let i = x.round();
+                if (x - i).abs() < 1e-6 && i >= 0.0 {
+                    cats.get(i as usize).cloned().unwrap_or_default()
+                } else {
+                    String::new()
+                }
+            })
+            .y_desc(&panel.y_label)
+            .disable_x_mesh()
+            .draw()
+            .map_err(|e| e.to_string())?;
+        let k = panel.series.len().max(1) as f64;
+        let width = 0.8 / k;
+        for (s, (name, values)) in panel.series.iter().enumerate() {
+            let color = PALETTE[s % PALETTE.len()];
+            let x0 = -0.4 + s as f64 * width;
+            chart
+                .draw_series(values.iter().enumerate().map(|(i, &v)| {
+                    let x = i as f64 + x0;
+                    Rectangle::new([(x, 0.0), (x + width * 0.9, v)], color.filled())
+                }))
+                .map_err(|e| e.to_string())?
+                .label(name)
+                .legend(move |(x, y)| Rectangle::new([(x, y - 4), (x + 12, y + 4)], color.filled()));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(|e| e.to_string())?;
+    }
+    root.present().map_err(|e| e.to_string())?;
+    Ok(())
+}

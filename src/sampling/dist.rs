@@ -109,7 +109,7 @@ impl Dist {
                 // the mean are lost (the mean came out NaN, reported as a NaN the file never had).
                 let n = Normal::standard();
                 let (a, b) = (n.cdf((min - mean) / sd), n.cdf((max - mean) / sd));
-                if !(b - a > 1e-10 * b) {
+                if b - a <= 1e-10 * b {
                     return Err((
                         "mean".into(),
                         format!(

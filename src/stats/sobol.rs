@@ -28,7 +28,7 @@ fn estimate(fa: &[f64], fb: &[f64], fab: &[Vec<f64>], rows: &[usize]) -> Option<
     let all = rows.iter().flat_map(|&j| [fa[j], fb[j]]);
     let mean = all.clone().sum::<f64>() / (2.0 * n);
     let var = all.map(|v| (v - mean) * (v - mean)).sum::<f64>() / (2.0 * n - 1.0);
-    if !(var > 0.0) || !var.is_finite() {
+    if var.is_nan() || var <= 0.0 || !var.is_finite() {
         return None;
     }
     Some(

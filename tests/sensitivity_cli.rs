@@ -1,0 +1,82 @@
+//! `railimpact sensitivity` end to end: the files and their schema, the note for an output that
+//! does not vary, reproducibility with the seed, and the refusal of correlated inputs.
+
+use std::path::Path;
+use std::process::Command;
+
+fn run(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_railimpact")).current_dir(env!("CARGO_MANIFEST_DIR")).args(args).output().unwrap()
+}
+
+const SPEED: &str = "striking_car.speed_kmh={ dist = \"uniform\", min = 5.0, max = 8.0 }";
+const MU: &str = "lading.lower.mu={ dist = \"uniform\", min = 0.35, max = 0.45 }";
+const MASS: &str = "lading.upper.mass_t={ dist = \"uniform\", min = 25.0, max = 30.0 }";
+
+fn sens(out: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec![
+        "sensitivity",
+        "studies/paper_case1.toml",
+        "--samples",
+        "24",
+        "--seed",
+        "3",
+        "--bootstrap",
+        "50",
+        "--quiet",
+    ];
+    args.extend(["--out", out.to_str().unwrap(), "--set", SPEED, "--set", MU, "--set", MASS]);
+    args.extend(extra);
+    run(&args)
+}
+
+#[test]
+fn report_files_schema_constant_outputs_and_seed_reproducibility() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    // A threshold no case reaches: its exceedance indicator is constant.
+    for d in [&a, &b] {
+        let o = sens(d, &["--threshold", "slip_lading_1_m=50", "--threshold", "slip_lading_2_m=0.2"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    for f in ["sobol.parquet", "regression.parquet"] {
+        assert_eq!(
+            std::fs::read(a.join(f)).unwrap(),
+            std::fs::read(b.join(f)).unwrap(),
+            "{f} differs between runs with one seed"
+        );
+    }
+    let sobol = railimpact::io::table::read_parquet(&a.join("sobol.parquet")).unwrap();
+    assert_eq!(sobol.names, ["quantity", "parameter", "s1", "s1_low", "s1_high", "st", "st_low", "st_high"]);
+    let reg = railimpact::io::table::read_parquet(&a.join("regression.parquet")).unwrap();
+    assert_eq!(reg.names, ["quantity", "parameter", "src", "srrc", "r2", "r2_rank"]);
+    let q = match sobol.column("quantity") {
+        Some(railimpact::io::Column::Str(q)) => q.clone(),
+        _ => panic!("quantity column"),
+    };
+    assert!(q.iter().any(|x| x == "slip_lading_2_m") && q.iter().any(|x| x == "1{slip_lading_2_m > 0.2}"));
+    assert!(!q.iter().any(|x| x == "1{slip_lading_1_m > 50}"), "a constant output must have no indices");
+    for col in ["s1", "st"] {
+        let v = sobol.f64_column(col).unwrap();
+        assert!(v.iter().all(|x| x.is_finite()), "{col}: {v:?}");
+    }
+    let report = std::fs::read_to_string(a.join("report.md")).unwrap();
+    assert!(report.contains("### `1{slip_lading_1_m > 50}`") && report.contains("does not vary"), "{report}");
+    assert!(report.contains("Leading driver") && a.join("sobol.svg").is_file());
+}
+
+#[test]
+fn correlated_inputs_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x");
+    let o = sens(
+        &out,
+        &[
+            "--set",
+            "sampling.correlation=[{ between = [\"striking_car.speed_kmh\", \"lading.lower.mu\"], spearman = 0.3 }]",
+        ],
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("independent") && err.lines().count() == 1, "{err}");
+    assert!(!out.exists());
+}
