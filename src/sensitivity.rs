@@ -231,7 +231,7 @@ pub fn write_report(dir: &Path, run: &SensRun) -> Result<()> {
     for (n, dsc) in &run.parameters {
         let _ = writeln!(s, "| `{n}` | {dsc} |");
     }
-    let _ = writeln!(s, "\nInputs independent. Saltelli design with a plain random base of N = {} rows: {} model runs ({} blocks of d + 2 used; {} runs not ok, their blocks left out). First-order indices S1 by the Saltelli (2010) estimator, total indices ST by Jansen's; {} bootstrap resamples of the blocks give the {:.0} % intervals. SRC and SRRC (rank) with their R² from the 2N independent rows.\n", o.samples, run.runs, run.blocks_used, run.failed_runs, o.bootstrap, 100.0 * o.level);
+    let _ = writeln!(s, "\nInputs independent. Saltelli design with a plain random base of N = {} rows: {} model runs ({} blocks of d + 2 used; {} runs not ok, their blocks left out). First-order indices S1 by the Saltelli (2010) estimator (outputs centred), total indices ST by Jansen's; {} bootstrap resamples of the blocks give the {:.0} % intervals. SRC and SRRC (rank) with their R² from the 2N independent rows.\n", o.samples, run.runs, run.blocks_used, run.failed_runs, o.bootstrap, 100.0 * o.level);
     let _ = writeln!(s, "## Which inputs drive each output\n");
     for qi in &run.quantities {
         let _ = writeln!(s, "### `{}`\n", qi.quantity);
@@ -284,7 +284,7 @@ fn reading(run: &SensRun, qi: &QuantityIndices, sob: &[SobolIndex]) -> String {
         name(lead),
         sob[lead].st,
         sob[lead].s1,
-        100.0 * sob[lead].s1.max(0.0),
+        100.0 * sob[lead].s1.clamp(0.0, 1.0),
         qi.quantity
     );
     if let Some(&second) = order.get(1) {
@@ -302,10 +302,10 @@ fn reading(run: &SensRun, qi: &QuantityIndices, sob: &[SobolIndex]) -> String {
     }
     let s1_sum: f64 = sob.iter().map(|x| x.s1).sum();
     let _ = write!(t, " The first-order indices add up to {s1_sum:.2}");
-    t.push_str(if s1_sum > 0.9 {
+    t.push_str(if s1_sum > 0.85 {
         ": the inputs act mostly additively."
     } else {
-        ": interactions between inputs matter (ST well above S1)."
+        ": interactions between inputs matter (the total indices exceed the first-order ones)."
     });
     if let Some(r) = &qi.regression {
         let _ = write!(t, " A linear fit explains R² = {:.2} of the variance (ranks: {:.2}).", r.r2, r.r2_rank);

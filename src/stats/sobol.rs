@@ -3,7 +3,9 @@
 //!
 //! With `f_A`, `f_B`, `f_AB⁽ⁱ⁾` the model outputs on the design's rows and `V` the variance of
 //! `f_A ∪ f_B`:
-//! - `S1_i = (1/N) Σ_j f_B,j (f_AB⁽ⁱ⁾,j − f_A,j) / V` (Saltelli et al. 2010, table 2 (b));
+//! - `S1_i = (1/N) Σ_j (f_B,j − f̄) (f_AB⁽ⁱ⁾,j − f_A,j) / V` (Saltelli et al. 2010, table 2 (b),
+//!   with `f_B` centred on the sample mean `f̄`, which leaves the expectation unchanged and
+//!   removes the estimator's sensitivity to a large output mean);
 //! - `ST_i = (1/2N) Σ_j (f_A,j − f_AB⁽ⁱ⁾,j)² / V` (Jansen 1999; Saltelli et al. 2010, table 2 (f)).
 //!
 //! The bootstrap resamples the `N` blocks `j` with replacement `B` times (ChaCha20, seeded) and
@@ -34,7 +36,9 @@ fn estimate(fa: &[f64], fb: &[f64], fab: &[Vec<f64>], rows: &[usize]) -> Option<
     Some(
         fab.iter()
             .map(|fi| {
-                let s1 = rows.iter().map(|&j| fb[j] * (fi[j] - fa[j])).sum::<f64>() / n / var;
+                // f_B centred on the sample mean: the same expectation (E f_AB⁽ⁱ⁾ = E f_A), much less
+                // variance when the output's mean is large against its spread.
+                let s1 = rows.iter().map(|&j| (fb[j] - mean) * (fi[j] - fa[j])).sum::<f64>() / n / var;
                 let st = rows.iter().map(|&j| (fa[j] - fi[j]).powi(2)).sum::<f64>() / (2.0 * n) / var;
                 (s1, st)
             })
