@@ -59,27 +59,13 @@ pub fn run(a: RunArgs) -> anyhow::Result<()> {
             }
         }
     };
-    if !(a.level > 0.0 && a.level < 1.0) {
-        return Err(input_error(&format!("--level {}", a.level), "must lie in (0, 1)"));
-    }
+    check_level_and_threads(a.level, a.threads)?;
     if let Some(c) = a.target_cov {
         if !(c > 0.0 && c.is_finite()) {
             return Err(input_error(&format!("--target-cov {c}"), "must be > 0"));
         }
     }
-    if a.threads == Some(0) {
-        return Err(input_error("--threads 0", "must be >= 1"));
-    }
-    let mut extra = Vec::new();
-    for t in &a.threshold {
-        let parsed = t
-            .split_once('=')
-            .and_then(|(n, v)| Some((n.trim().to_string(), v.trim().parse::<f64>().ok().filter(|v| v.is_finite())?)));
-        match parsed {
-            Some(p) => extra.push(p),
-            None => return Err(input_error(&format!("--threshold {t}"), "must be NAME=VALUE with a finite number")),
-        }
-    }
+    let extra = parse_thresholds(&a.threshold)?;
     let out = a.out.clone().unwrap_or_else(|| default_out(&a.study, "mc"));
     let opts = railimpact::mc::McOptions {
         samples: a.samples,
@@ -104,6 +90,16 @@ pub fn run(a: RunArgs) -> anyhow::Result<()> {
             f.case_steps as f64 / f.wall_time_s,
             out.display()
         );
+    }
+    Ok(())
+}
+
+fn check_level_and_threads(level: f64, threads: Option<usize>) -> anyhow::Result<()> {
+    if !(level > 0.0 && level < 1.0) {
+        return Err(input_error(&format!("--level {level}"), "must lie in (0, 1)"));
+    }
+    if threads == Some(0) {
+        return Err(input_error("--threads 0", "must be >= 1"));
     }
     Ok(())
 }
@@ -143,12 +139,7 @@ pub struct SensArgs {
 
 pub fn sensitivity(a: SensArgs) -> anyhow::Result<()> {
     let study = load_study(&a.study, &a.set)?;
-    if !(a.level > 0.0 && a.level < 1.0) {
-        return Err(input_error(&format!("--level {}", a.level), "must lie in (0, 1)"));
-    }
-    if a.threads == Some(0) {
-        return Err(input_error("--threads 0", "must be >= 1"));
-    }
+    check_level_and_threads(a.level, a.threads)?;
     let opts = railimpact::sensitivity::SensOptions {
         samples: a.samples,
         seed: a.seed,

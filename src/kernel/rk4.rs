@@ -8,7 +8,7 @@
 use crate::model::system::{derivatives, Coupler, Params, Topology};
 use crate::model::Lane;
 
-/// Stage buffers for [`rk4_step`], sized once for a topology.
+/// Stage buffers for [`first_stage`] and [`finish_step`], sized once for a topology.
 #[derive(Debug, Clone)]
 pub struct Workspace<L> {
     pub k1: Vec<L>,
@@ -76,19 +76,4 @@ pub fn finish_step<L: Lane>(
         let incr = ws.k1[i] + two * ws.k2[i] + two * ws.k3[i] + ws.k4[i];
         *yi = L::select(active, *yi + sixth_h * incr, *yi);
     }
-}
-
-/// One full RK4 step (seed eq. 4.5) in the active lanes; returns the coupler at the step's start.
-#[inline(always)]
-pub fn rk4_step<L: Lane>(
-    topo: &Topology,
-    p: &Params<L>,
-    h_s: L,
-    active: L::Mask,
-    y: &mut [L],
-    ws: &mut Workspace<L>,
-) -> Coupler<L> {
-    let c = first_stage(topo, p, y, ws);
-    finish_step(topo, p, h_s, active, y, ws);
-    c
 }
