@@ -12,7 +12,7 @@ use railimpact::io::trace::TraceRecorder;
 use railimpact::io::{write_table, Column, Table};
 use railimpact::kernel::{evaluate, setup, simulate_with, BatchOptions, Isa, Kernel, NoObserver};
 use railimpact::sampling::CaseTable;
-use railimpact::study::{curves::KMH, load_study, Study};
+use railimpact::study::{curves::KMH, load_study};
 use std::io::IsTerminal;
 use std::path::Path;
 use std::time::Instant;
@@ -173,14 +173,9 @@ pub fn merge(dirs: &[std::path::PathBuf], out: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn fit_of(study: &Study) -> anyhow::Result<GearFit> {
-    let g = &study.draft_gear;
-    Ok(GearFit::fit(&g.loops, &g.curves_path.display().to_string())?)
-}
-
 pub fn simulate(path: &Path, set: &[String], trace: Option<&Path>, json: bool) -> anyhow::Result<()> {
     let study = load_study(path, set)?;
-    let fit = fit_of(&study)?;
+    let fit = GearFit::for_study(&study)?;
     let s = setup(&study, &fit);
     let outputs = match trace {
         Some(file) => {
@@ -260,7 +255,7 @@ pub fn eval(
     quiet: bool,
 ) -> anyhow::Result<()> {
     let study = load_study(path, set)?;
-    let fit = fit_of(&study)?;
+    let fit = GearFit::for_study(&study)?;
     let (names, columns) = read_cases(cases)?;
     let table = CaseTable::new(&study, names, columns, &cases.display().to_string())?;
     if threads == Some(0) {
@@ -309,7 +304,7 @@ pub fn convergence(
     out: Option<&Path>,
 ) -> anyhow::Result<()> {
     let study = load_study(path, set)?;
-    let fit = fit_of(&study)?;
+    let fit = GearFit::for_study(&study)?;
     let steps: Vec<f64> = DEFAULT_STEPS_S.iter().copied().filter(|&h| h > reference_step_s).collect();
     let (reference, results) = study_steps(&study, &fit, reference_step_s, &steps);
     println!(

@@ -154,8 +154,7 @@ pub fn run(study: &Study, opts: &McOptions, progress: &(dyn Fn(usize) + Sync)) -
         ));
     }
     let quantities = quantities(study, &opts.extra_thresholds)?;
-    let g = &study.draft_gear;
-    let fit = GearFit::fit(&g.loops, &g.curves_path.display().to_string())?;
+    let fit = GearFit::for_study(study)?;
     let design = Design::new(study, opts.seed, opts.samples)?;
     let n = opts.samples as u64;
     let (first, end) = match opts.shard {

@@ -36,8 +36,16 @@ impl PaperRow {
     }
 }
 
+/// A paper case: its name, study and fitted draft gear.
+#[derive(Debug, Clone)]
+pub struct PaperCase {
+    pub name: String,
+    pub study: Study,
+    pub fit: GearFit,
+}
+
 /// Loads the paper's case studies from `studies_dir`, checking each is a double stack.
-pub fn load_cases(studies_dir: &Path) -> Result<Vec<(String, Study)>> {
+pub fn load_cases(studies_dir: &Path) -> Result<Vec<PaperCase>> {
     CASES
         .iter()
         .map(|case| {
@@ -52,26 +60,23 @@ pub fn load_cases(studies_dir: &Path) -> Result<Vec<(String, Study)>> {
                 }
                 .into());
             }
-            Ok((case.to_string(), study))
+            let fit = GearFit::for_study(&study)?;
+            Ok(PaperCase { name: case.to_string(), study, fit })
         })
         .collect()
 }
 
 /// Runs every case at every speed (in parallel; each case is independent and deterministic).
-pub fn run(cases: &[(String, Study)]) -> Result<Vec<PaperRow>> {
-    let fits: Vec<GearFit> = cases
-        .iter()
-        .map(|(_, s)| GearFit::fit(&s.draft_gear.loops, &s.draft_gear.curves_path.display().to_string()))
-        .collect::<Result<_, _>>()?;
+pub fn run(cases: &[PaperCase]) -> Result<Vec<PaperRow>> {
     let jobs: Vec<(usize, f64)> = (0..cases.len()).flat_map(|c| SPEEDS_KMH.iter().map(move |&v| (c, v))).collect();
     Ok(jobs
         .par_iter()
         .map(|&(c, v)| {
-            let mut study = cases[c].1.clone();
+            let mut study = cases[c].study.clone();
             study.striking_car.speed_m_s = v * KMH;
             study.draft_gear.loop_speed_m_s = Some(v * KMH);
-            let outputs = simulate(&setup(&study, &fits[c]));
-            PaperRow { case: cases[c].0.clone(), v_impact_kmh: v, outputs }
+            let outputs = simulate(&setup(&study, &cases[c].fit));
+            PaperRow { case: cases[c].name.clone(), v_impact_kmh: v, outputs }
         })
         .collect())
 }
@@ -128,7 +133,7 @@ pub fn residual_table(fit: &GearFit) -> Table {
 }
 
 /// Writes every output of the paper command under `out`.
-pub fn write_outputs(out: &Path, cases: &[(String, Study)], rows: &[PaperRow]) -> Result<()> {
+pub fn write_outputs(out: &Path, cases: &[PaperCase], rows: &[PaperRow]) -> Result<()> {
     let t = table(rows);
     write_table(&out.join("paper_cases.csv"), &t)?;
     write_table(&out.join("paper_cases.parquet"), &t)?;
@@ -136,7 +141,7 @@ pub fn write_outputs(out: &Path, cases: &[(String, Study)], rows: &[PaperRow]) -
     let figures =
         [("figure6_case1.svg", "case1", "6"), ("figure7_case2.svg", "case2", "7"), ("figure8_case3.svg", "case3", "8")];
     for (file, case, fig) in figures {
-        let Some((_, study)) = cases.iter().find(|(c, _)| c == case) else {
+        let Some(PaperCase { study, .. }) = cases.iter().find(|c| c.name == case) else {
             continue;
         };
         let mine: Vec<&PaperRow> = rows.iter().filter(|r| r.case == case).collect();
@@ -164,11 +169,9 @@ pub fn write_outputs(out: &Path, cases: &[(String, Study)], rows: &[PaperRow]) -
         };
         write_svg(&out.join(file), &[panel], 1)?;
     }
-    if let Some((_, study)) = cases.first() {
-        let g = &study.draft_gear;
-        let fit = GearFit::fit(&g.loops, &g.curves_path.display().to_string())?;
-        write_table(&out.join("gear_fit_residuals.csv"), &residual_table(&fit))?;
-        write_svg(&out.join("figure9_gear_loops.svg"), &loop_panels(study, &fit), 2)?;
+    if let Some(PaperCase { study, fit, .. }) = cases.first() {
+        write_table(&out.join("gear_fit_residuals.csv"), &residual_table(fit))?;
+        write_svg(&out.join("figure9_gear_loops.svg"), &loop_panels(study, fit), 2)?;
     }
     Ok(())
 }

@@ -83,8 +83,7 @@ pub fn run(study: &Study, opts: &SensOptions, progress: &(dyn Fn(usize) + Sync))
         .into());
     }
     let quantities = crate::mc::quantities(study, &opts.extra_thresholds)?;
-    let g = &study.draft_gear;
-    let fit = GearFit::fit(&g.loops, &g.curves_path.display().to_string())?;
+    let fit = GearFit::for_study(study)?;
     let d = study.random.len();
     let (n, runs) = (opts.samples, opts.samples * (d + 2));
     let rows: Vec<Vec<f64>> = (0..runs)

@@ -165,6 +165,12 @@ impl GearFit {
         Ok(fit)
     }
 
+    /// The fit of a study's draft-gear loops (errors name the curve file).
+    pub fn for_study(study: &crate::study::Study) -> Result<GearFit, InputError> {
+        let g = &study.draft_gear;
+        GearFit::fit(&g.loops, &g.curves_path.display().to_string())
+    }
+
     /// `u = (V − V_min)/(V_max − V_min)` clamped to `[0, 1]` (0 with a single loop).
     pub fn normalised_speed(&self, speed_m_s: f64) -> f64 {
         let span = self.speed_max_m_s - self.speed_min_m_s;
