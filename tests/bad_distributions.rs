@@ -359,7 +359,7 @@ fn distribution_on_a_key_that_is_not_a_parameter() {
 #[test]
 fn distribution_on_a_text_key() {
     let s = edit(&study(), "on = \"struck_car\"", "on = { dist = \"uniform\", min = 1, max = 2 }");
-    bad_study("lading.lower.on", &s, &["lading.lower.on", "must be a string"]);
+    bad_study("lading.lower.on", &s, &["lading.lower.on", "text key", "only numeric parameters"]);
 }
 
 // ---- through --set ---------------------------------------------------------------------------

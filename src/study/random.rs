@@ -80,6 +80,13 @@ fn walk(
         let path = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
         if let Value::Table(sub) = v {
             if sub.contains_key("dist") {
+                if ["on", "curves", "title", "between"].contains(&k.as_str()) {
+                    return Err(InputError::BadDistribution {
+                        file: label(file, ov, &path),
+                        key: path,
+                        reason: "is a text key: only numeric parameters may be distributions".into(),
+                    });
+                }
                 let dist = Dist::parse(sub).map_err(|(key, reason)| InputError::BadDistribution {
                     file: label(file, ov, &path),
                     key: format!("{path}.{key}"),
