@@ -3,8 +3,10 @@
 //! must end with exit code 2 and a single `error:` line on stderr that names the offending key,
 //! without a panic, and without writing anything (no output folder, no new file).
 
+mod common;
+
 use std::collections::BTreeSet;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::{Command, Output};
 
 const STUDY: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/studies/gondola_double_stack_mc.toml");
@@ -54,11 +56,7 @@ struct Dir {
 
 impl Dir {
     fn new(study_text: &str) -> Dir {
-        let tmp = tempfile::tempdir().expect("temporary folder");
-        std::fs::write(tmp.path().join("study.toml"), study_text).expect("write study");
-        std::fs::create_dir(tmp.path().join("data")).expect("create data folder");
-        std::fs::copy(CURVES, tmp.path().join("data/mt2_draft_gear.csv")).expect("copy curves");
-        Dir { tmp }
+        Dir { tmp: common::study_dir(study_text, &std::fs::read_to_string(CURVES).expect("read curves")) }
     }
 
     fn out(&self) -> PathBuf {
@@ -67,18 +65,7 @@ impl Dir {
 
     /// Every path under the folder.
     fn listing(&self) -> BTreeSet<PathBuf> {
-        fn walk(p: &Path, out: &mut BTreeSet<PathBuf>) {
-            for e in std::fs::read_dir(p).expect("list folder") {
-                let path = e.expect("folder entry").path();
-                if path.is_dir() {
-                    walk(&path, out);
-                }
-                out.insert(path);
-            }
-        }
-        let mut out = BTreeSet::new();
-        walk(self.tmp.path(), &mut out);
-        out
+        common::listing(self.tmp.path())
     }
 
     /// `railimpact run <dir>/study.toml --samples SAMPLES --seed 1 --out <dir>/out ARGS`, run in

@@ -2,8 +2,10 @@
 //! `error:` line on stderr that names the offending key (or curve file and column), without a
 //! panic, and without writing anything (no trace file, nothing on stdout).
 
+mod common;
+
 use std::collections::BTreeSet;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::{Command, Output};
 
 const STUDY: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/studies/paper_case1.toml");
@@ -32,11 +34,7 @@ struct Dir {
 
 impl Dir {
     fn new(study_text: &str, curves_text: &str) -> Dir {
-        let tmp = tempfile::tempdir().expect("temporary folder");
-        std::fs::write(tmp.path().join("study.toml"), study_text).expect("write study");
-        std::fs::create_dir(tmp.path().join("data")).expect("create data folder");
-        std::fs::write(tmp.path().join("data/mt2_draft_gear.csv"), curves_text).expect("write curves");
-        Dir { tmp }
+        Dir { tmp: common::study_dir(study_text, curves_text) }
     }
 
     fn trace(&self) -> PathBuf {
@@ -45,18 +43,7 @@ impl Dir {
 
     /// Every path under the folder.
     fn listing(&self) -> BTreeSet<PathBuf> {
-        fn walk(p: &Path, out: &mut BTreeSet<PathBuf>) {
-            for e in std::fs::read_dir(p).expect("list folder") {
-                let path = e.expect("folder entry").path();
-                if path.is_dir() {
-                    walk(&path, out);
-                }
-                out.insert(path);
-            }
-        }
-        let mut out = BTreeSet::new();
-        walk(self.tmp.path(), &mut out);
-        out
+        common::listing(self.tmp.path())
     }
 
     /// `railimpact simulate <dir>/study.toml --trace <dir>/trace.csv ARGS`, run in the folder.

@@ -74,3 +74,29 @@ pub fn run_case(topo: &Topology, p: &Params<f64>, ctl: &Control<f64>, y0: &[f64]
     run(topo, p, ctl, &mut y, &mut ws, &mut track, &mut NoObserver);
     (CaseOutputs::from_track(topo, &track, &y, ctl.step_s), y)
 }
+
+/// A temporary folder holding `study.toml` and `data/mt2_draft_gear.csv`, where the study's
+/// `curves = "data/mt2_draft_gear.csv"` finds it.
+pub fn study_dir(study_text: &str, curves_text: &str) -> tempfile::TempDir {
+    let tmp = tempfile::tempdir().expect("temporary folder");
+    std::fs::write(tmp.path().join("study.toml"), study_text).expect("write study");
+    std::fs::create_dir(tmp.path().join("data")).expect("create data folder");
+    std::fs::write(tmp.path().join("data/mt2_draft_gear.csv"), curves_text).expect("write curves");
+    tmp
+}
+
+/// Every path under `dir`, to check that a refused input wrote nothing.
+pub fn listing(dir: &std::path::Path) -> std::collections::BTreeSet<std::path::PathBuf> {
+    fn walk(p: &std::path::Path, out: &mut std::collections::BTreeSet<std::path::PathBuf>) {
+        for e in std::fs::read_dir(p).expect("list folder") {
+            let path = e.expect("folder entry").path();
+            if path.is_dir() {
+                walk(&path, out);
+            }
+            out.insert(path);
+        }
+    }
+    let mut out = std::collections::BTreeSet::new();
+    walk(dir, &mut out);
+    out
+}
