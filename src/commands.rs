@@ -1,7 +1,7 @@
 //! The commands of the binary: each reads its inputs through the library, runs, and writes or
 //! prints. Errors are `anyhow` here; the library's `InputError`s inside them give exit code 2.
 
-use crate::KernelArg;
+use crate::{KernelArg, SampleArgs};
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use railimpact::convergence::{largest_good_step, study_steps, DEFAULT_STEPS_S};
@@ -30,24 +30,9 @@ fn input_error(arg: &str, reason: &str) -> anyhow::Error {
     railimpact::InputError::BadArgument { arg: arg.to_string(), reason: reason.to_string() }.into()
 }
 
-/// Arguments of `railimpact run`.
-pub struct RunArgs {
-    pub study: std::path::PathBuf,
-    pub samples: usize,
-    pub seed: u64,
-    pub threads: Option<usize>,
-    pub out: Option<std::path::PathBuf>,
-    pub shard: Option<String>,
-    pub target_cov: Option<f64>,
-    pub threshold: Vec<String>,
-    pub level: f64,
-    pub set: Vec<String>,
-    pub quiet: bool,
-}
-
-pub fn run(a: RunArgs) -> anyhow::Result<()> {
+pub fn run(a: &SampleArgs, shard: Option<&str>, target_cov: Option<f64>) -> anyhow::Result<()> {
     let study = load_study(&a.study, &a.set)?;
-    let shard = match &a.shard {
+    let shard = match shard {
         None => None,
         Some(text) => {
             let parsed = text
@@ -60,7 +45,7 @@ pub fn run(a: RunArgs) -> anyhow::Result<()> {
         }
     };
     check_level_and_threads(a.level, a.threads)?;
-    if let Some(c) = a.target_cov {
+    if let Some(c) = target_cov {
         if !(c > 0.0 && c.is_finite()) {
             return Err(input_error(&format!("--target-cov {c}"), "must be > 0"));
         }
@@ -71,7 +56,7 @@ pub fn run(a: RunArgs) -> anyhow::Result<()> {
         samples: a.samples,
         seed: a.seed,
         shard,
-        target_cov: a.target_cov,
+        target_cov,
         level: a.level,
         extra_thresholds: extra,
         batch: BatchOptions { threads: a.threads, ..Default::default() },
@@ -123,27 +108,13 @@ fn default_out(study: &Path, folder: &str) -> std::path::PathBuf {
     std::path::PathBuf::from("results").join(folder).join(stem)
 }
 
-/// Arguments of `railimpact sensitivity`.
-pub struct SensArgs {
-    pub study: std::path::PathBuf,
-    pub samples: usize,
-    pub seed: u64,
-    pub out: Option<std::path::PathBuf>,
-    pub bootstrap: usize,
-    pub level: f64,
-    pub threshold: Vec<String>,
-    pub set: Vec<String>,
-    pub threads: Option<usize>,
-    pub quiet: bool,
-}
-
-pub fn sensitivity(a: SensArgs) -> anyhow::Result<()> {
+pub fn sensitivity(a: &SampleArgs, bootstrap: usize) -> anyhow::Result<()> {
     let study = load_study(&a.study, &a.set)?;
     check_level_and_threads(a.level, a.threads)?;
     let opts = railimpact::sensitivity::SensOptions {
         samples: a.samples,
         seed: a.seed,
-        bootstrap: a.bootstrap,
+        bootstrap,
         level: a.level,
         extra_thresholds: parse_thresholds(&a.threshold)?,
         batch: BatchOptions { threads: a.threads, ..Default::default() },

@@ -27,6 +27,38 @@ pub enum KernelArg {
     Scalar,
 }
 
+/// What `run` and `sensitivity` share.
+#[derive(clap::Args)]
+pub struct SampleArgs {
+    /// The study file (TOML), with some parameters given as distributions.
+    pub study: PathBuf,
+    /// run: number of cases (the most, with --target-cov); sensitivity: base sample size N
+    /// (N (d + 2) model runs for d random inputs).
+    #[arg(long)]
+    pub samples: usize,
+    /// Seed of the random streams.
+    #[arg(long)]
+    pub seed: u64,
+    /// Output folder (default: results/mc/<study name>, results/sensitivity/<study name>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Add a threshold, e.g. --threshold slip_lading_2_m=0.25 (repeatable).
+    #[arg(long = "threshold", value_name = "NAME=VALUE")]
+    pub threshold: Vec<String>,
+    /// Confidence level of the intervals.
+    #[arg(long, default_value_t = 0.95)]
+    pub level: f64,
+    /// Override a parameter (a number or a distribution table) by its dotted name.
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// No progress bar and no summary line.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Run one case at the study's nominal values and print its per-case outputs.
@@ -83,61 +115,22 @@ enum Command {
     },
     /// Monte Carlo: sample the study's random inputs, evaluate, estimate exceedance probabilities.
     Run {
-        study: PathBuf,
-        /// Number of cases (the most, with --target-cov).
-        #[arg(long)]
-        samples: usize,
-        /// Seed of the per-case random streams.
-        #[arg(long)]
-        seed: u64,
-        #[arg(long)]
-        threads: Option<usize>,
-        /// Output folder (default: results/mc/<study name>).
-        #[arg(long)]
-        out: Option<PathBuf>,
+        #[command(flatten)]
+        common: SampleArgs,
         /// Run only shard K of M (a contiguous block of case ids), e.g. --shard 2/8.
         #[arg(long, value_name = "K/M")]
         shard: Option<String>,
         /// Sample in chunks until the smallest requested probability has this coefficient of variation.
         #[arg(long)]
         target_cov: Option<f64>,
-        /// Add a threshold, e.g. --threshold slip_lading_2_m=0.25 (repeatable).
-        #[arg(long = "threshold", value_name = "NAME=VALUE")]
-        threshold: Vec<String>,
-        /// Confidence level of the intervals.
-        #[arg(long, default_value_t = 0.95)]
-        level: f64,
-        #[arg(long = "set", value_name = "NAME=VALUE")]
-        set: Vec<String>,
-        #[arg(long)]
-        quiet: bool,
     },
     /// Sensitivity report: Sobol' indices (bootstrap intervals) and SRC/SRRC for each output.
     Sensitivity {
-        study: PathBuf,
-        /// Base sample size N (N (d + 2) model runs for d random inputs).
-        #[arg(long)]
-        samples: usize,
-        #[arg(long)]
-        seed: u64,
-        /// Output folder (default: results/sensitivity/<study name>).
-        #[arg(long)]
-        out: Option<PathBuf>,
+        #[command(flatten)]
+        common: SampleArgs,
         /// Bootstrap resamples for the intervals.
         #[arg(long, default_value_t = 1000)]
         bootstrap: usize,
-        /// Confidence level of the intervals.
-        #[arg(long, default_value_t = 0.95)]
-        level: f64,
-        /// Add a threshold whose exceedance indicator gets indices too (repeatable).
-        #[arg(long = "threshold", value_name = "NAME=VALUE")]
-        threshold: Vec<String>,
-        #[arg(long = "set", value_name = "NAME=VALUE")]
-        set: Vec<String>,
-        #[arg(long)]
-        threads: Option<usize>,
-        #[arg(long)]
-        quiet: bool,
     },
     /// Combine the shard folders of one run into the outputs of the unsharded run.
     Merge {
@@ -173,36 +166,9 @@ fn main() -> ExitCode {
         Command::Eval { study, cases, out, set, kernel, threads, quiet } => {
             commands::eval(&study, &cases, &out, &set, kernel, threads, quiet)
         }
-        Command::Run { study, samples, seed, threads, out, shard, target_cov, threshold, level, set, quiet } => {
-            commands::run(commands::RunArgs {
-                study,
-                samples,
-                seed,
-                threads,
-                out,
-                shard,
-                target_cov,
-                threshold,
-                level,
-                set,
-                quiet,
-            })
-        }
+        Command::Run { common, shard, target_cov } => commands::run(&common, shard.as_deref(), target_cov),
         Command::Merge { dirs, out } => commands::merge(&dirs, &out),
-        Command::Sensitivity { study, samples, seed, out, bootstrap, level, threshold, set, threads, quiet } => {
-            commands::sensitivity(commands::SensArgs {
-                study,
-                samples,
-                seed,
-                out,
-                bootstrap,
-                level,
-                threshold,
-                set,
-                threads,
-                quiet,
-            })
-        }
+        Command::Sensitivity { common, bootstrap } => commands::sensitivity(&common, bootstrap),
         Command::Convergence { study, set, reference_step_s, tolerance_mm, out } => {
             commands::convergence(&study, &set, reference_step_s, tolerance_mm, out.as_deref())
         }
