@@ -2,18 +2,17 @@
 //!
 //! In: a number of cases and a function building case `i`'s [`Setup`] (all of one study, so one
 //! topology). Out: one [`CaseOutputs`] per case, in case order. Cases are packed [`LANES`] to a
-//! group, each parameter a [`Wide`] vector with one case per lane, and a group is run by the same
-//! generic step loop as the scalar path ([`super::case::run`]) instantiated for `Wide`. A lane whose
-//! case has ended is masked and stops changing; a group ends when all its lanes have. The last
-//! partial group is padded by repeating its last real case; the padding lanes' results are dropped.
+//! group, each parameter a lane vector with one case per lane ([`GroupLane`]), and a group is run
+//! by the same generic step loop as the scalar path ([`super::case::run`]). A lane whose case has
+//! ended is masked and stops changing; a group ends when all its lanes have. The last partial group
+//! is padded by repeating its last real case; the padding lanes' results are dropped.
 //!
-//! The group loop is compiled for three lane types of `crate::model::simd_x86`, AVX-512, AVX2 and
-//! baseline x86-64 (SSE2), or for the portable array type `Wide` elsewhere, and the
-//! best the CPU supports is chosen at run time: one binary,
-//! no `-C target-cpu=native`. The lanes compute exactly the scalar operations, so the outputs are
-//! bit-for-bit those of the scalar path, whatever the ISA, the thread count or the group a case
-//! falls in. Memory is bounded per group: a group's setups are built when it starts and only its
-//! per-case outputs are kept.
+//! On x86-64 the group loop is compiled for the three lane types of `crate::model::simd_x86`
+//! (AVX-512, AVX2, baseline SSE2) and the best the CPU supports is chosen at run time: one binary,
+//! no `-C target-cpu=native`; elsewhere it uses the portable array type `Wide`. The lanes compute
+//! exactly the scalar operations, so the outputs are bit-for-bit those of the scalar path, whatever
+//! the ISA, the thread count or the group a case falls in. Memory is bounded per chunk: a chunk's
+//! setups are built when it starts and only its per-case outputs are kept.
 
 use super::case::{run, Control, NoObserver, Track};
 use super::outputs::CaseOutputs;
