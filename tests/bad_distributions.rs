@@ -5,6 +5,8 @@
 
 mod common;
 
+use common::edit;
+
 use std::collections::BTreeSet;
 use std::path::PathBuf;
 use std::process::{Command, Output};
@@ -21,12 +23,6 @@ const SAMPLING: &str = "[sampling]\nmethod = \"random\"\n";
 /// The text of the reference study.
 fn study() -> String {
     std::fs::read_to_string(STUDY).expect("read studies/gondola_double_stack_mc.toml")
-}
-
-/// `text` with the single occurrence of `from` replaced by `to`.
-fn edit(text: &str, from: &str, to: &str) -> String {
-    assert_eq!(text.matches(from).count(), 1, "test setup: `{from}` must occur exactly once");
-    text.replacen(from, to, 1)
 }
 
 /// The reference study with `striking_car.speed_kmh` given as `dist` (an inline table).
@@ -91,21 +87,7 @@ fn bad_full(case: &str, study_text: &str, samples: &str, args: &[&str], needles:
     let dir = Dir::new(study_text);
     let before = dir.listing();
     let out = dir.run(samples, args);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let context = format!("case `{case}`: status {:?}, stderr:\n{stderr}", out.status);
-    assert_eq!(out.status.code(), Some(2), "{context}");
-    assert!(!stderr.contains("panicked"), "{context}");
-    let lines: Vec<&str> = stderr.lines().collect();
-    assert_eq!(lines.len(), 1, "stderr must be one line; {context}");
-    assert!(lines[0].starts_with("error:"), "{context}");
-    for needle in needles {
-        assert!(lines[0].contains(needle), "stderr must name `{needle}`; {context}");
-    }
-    for word in absent {
-        assert!(!lines[0].contains(word), "stderr must not contain `{word}`; {context}");
-    }
-    assert!(stdout.is_empty(), "stdout must be empty; {context}stdout:\n{stdout}");
+    let context = common::assert_refused(case, &out, needles, absent);
     assert!(!dir.out().exists(), "the output folder was created; {context}");
     assert_eq!(dir.listing(), before, "files were written; {context}");
 }

@@ -4,6 +4,8 @@
 
 mod common;
 
+use common::edit;
+
 use std::collections::BTreeSet;
 use std::path::PathBuf;
 use std::process::{Command, Output};
@@ -19,12 +21,6 @@ fn study() -> String {
 /// The text of the reference curve file.
 fn curves() -> String {
     std::fs::read_to_string(CURVES).expect("read studies/data/mt2_draft_gear.csv")
-}
-
-/// `text` with the single occurrence of `from` replaced by `to`.
-fn edit(text: &str, from: &str, to: &str) -> String {
-    assert_eq!(text.matches(from).count(), 1, "test setup: `{from}` must occur exactly once");
-    text.replacen(from, to, 1)
 }
 
 /// A temporary folder holding `study.toml` and `data/mt2_draft_gear.csv`.
@@ -67,18 +63,7 @@ fn bad(case: &str, study_text: &str, curves_text: &str, args: &[&str], needles: 
     let dir = Dir::new(study_text, curves_text);
     let before = dir.listing();
     let out = dir.simulate(args);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let context = format!("case `{case}`: status {:?}, stderr:\n{stderr}", out.status);
-    assert_eq!(out.status.code(), Some(2), "{context}");
-    assert!(!stderr.contains("panicked"), "{context}");
-    let lines: Vec<&str> = stderr.lines().collect();
-    assert_eq!(lines.len(), 1, "stderr must be one line; {context}");
-    assert!(lines[0].starts_with("error:"), "{context}");
-    for needle in needles {
-        assert!(lines[0].contains(needle), "stderr must name `{needle}`; {context}");
-    }
-    assert!(stdout.is_empty(), "stdout must be empty; {context}stdout:\n{stdout}");
+    let context = common::assert_refused(case, &out, needles, &[]);
     assert!(!dir.trace().exists(), "the trace file was written; {context}");
     assert_eq!(dir.listing(), before, "files were written; {context}");
 }

@@ -1,6 +1,8 @@
 //! The command line end to end: `simulate --json` and `--trace`, `params` on every study,
 //! `eval` (bit-identical to the scalar path, and every bad table refused with exit code 2).
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -206,14 +208,8 @@ fn eval_refuses_bad_tables_naming_column_and_row() {
         let cases = write(dir.path(), name, text);
         let out = dir.path().join(format!("{name}.parquet"));
         let o = run(&["eval", &study("paper_case1.toml"), "--cases", &cases, "--out", out.to_str().unwrap()]);
-        let err = stderr(&o);
-        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
-        assert_eq!(err.lines().count(), 1, "{name}: {err}");
-        assert!(err.starts_with("error:") && !err.contains("panicked"), "{name}: {err}");
-        for n in needles {
-            assert!(err.contains(n), "{name}: `{n}` not in {err}");
-        }
-        assert!(!out.exists(), "{name}: output written");
+        let context = common::assert_refused(name, &o, needles, &[]);
+        assert!(!out.exists(), "output written; {context}");
     }
     // A Parquet table with a null.
     use arrow::array::Float64Array;
@@ -229,8 +225,6 @@ fn eval_refuses_bad_tables_naming_column_and_row() {
     let out = dir.path().join("null_out.parquet");
     let o =
         run(&["eval", &study("paper_case1.toml"), "--cases", path.to_str().unwrap(), "--out", out.to_str().unwrap()]);
-    let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("row 2") && err.contains("striking_car.speed_kmh"), "{err}");
-    assert!(!out.exists());
+    let context = common::assert_refused("null.parquet", &o, &["row 2", "striking_car.speed_kmh"], &[]);
+    assert!(!out.exists(), "output written; {context}");
 }

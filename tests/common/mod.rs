@@ -100,3 +100,31 @@ pub fn listing(dir: &std::path::Path) -> std::collections::BTreeSet<std::path::P
     walk(dir, &mut out);
     out
 }
+
+/// `text` with the single occurrence of `from` replaced by `to`.
+pub fn edit(text: &str, from: &str, to: &str) -> String {
+    assert_eq!(text.matches(from).count(), 1, "test setup: `{from}` must occur exactly once");
+    text.replacen(from, to, 1)
+}
+
+/// Checks that a command refused its input as bad input: exit code 2, one `error:` line on stderr
+/// containing every one of `needles` and none of `absent`, no panic, nothing on stdout. Returns
+/// the failure context for further checks. `case` names the case in failures.
+pub fn assert_refused(case: &str, out: &std::process::Output, needles: &[&str], absent: &[&str]) -> String {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let context = format!("case `{case}`: status {:?}, stderr:\n{stderr}", out.status);
+    assert_eq!(out.status.code(), Some(2), "{context}");
+    assert!(!stderr.contains("panicked"), "{context}");
+    let lines: Vec<&str> = stderr.lines().collect();
+    assert_eq!(lines.len(), 1, "stderr must be one line; {context}");
+    assert!(lines[0].starts_with("error:"), "{context}");
+    for needle in needles {
+        assert!(lines[0].contains(needle), "stderr must name `{needle}`; {context}");
+    }
+    for word in absent {
+        assert!(!lines[0].contains(word), "stderr must not contain `{word}`; {context}");
+    }
+    assert!(stdout.is_empty(), "stdout must be empty; {context}stdout:\n{stdout}");
+    context
+}
