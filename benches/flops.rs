@@ -6,12 +6,11 @@
 //! `abs`/`neg`, comparisons and selects (reported separately: they are SIMD instructions too,
 //! but not floating-point arithmetic).
 
-use railimpact::fit::GearFit;
-use railimpact::kernel::{run, setup, Control, NoObserver, Track, Workspace};
+use railimpact::kernel::{run, Control, NoObserver, Track, Workspace};
 use railimpact::model::gear::GearLaw;
 use railimpact::model::system::Params;
 use railimpact::model::Lane;
-use railimpact::study::load_study;
+use railimpact::study::{gear_fit, load_study, setup};
 use std::cell::Cell;
 use std::ops::{Add, Div, Mul, Neg, Sub};
 use std::path::Path;
@@ -128,7 +127,7 @@ fn lift(v: &[f64]) -> Vec<C> {
 fn main() {
     let study =
         load_study(&Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/paper_case1.toml"), &[]).expect("study");
-    let fit = GearFit::fit(&study.draft_gear.loops, "mt2").expect("fit");
+    let fit = gear_fit(&study).expect("fit");
     let s = setup(&study, &fit);
     let (p, g) = (&s.params, &s.params.gear);
     let gear = GearLaw {
@@ -141,22 +140,16 @@ fn main() {
         solid_stiffness_n_per_m: C(g.solid_stiffness_n_per_m),
         inv_switching_speed_s_per_m: C(g.inv_switching_speed_s_per_m),
     };
-    let pc = Params {
+    let mut pc = Params {
         mass_kg: lift(&p.mass_kg),
         inv_mass_per_kg: lift(&p.inv_mass_per_kg),
-        friction_capacity_n: lift(&p.friction_capacity_n),
-        contact_k_n_per_m: lift(&p.contact_k_n_per_m),
-        contact_c_n_s_per_m: lift(&p.contact_c_n_s_per_m),
-        link_k_n_per_m: lift(&p.link_k_n_per_m),
-        link_c_n_s_per_m: lift(&p.link_c_n_s_per_m),
-        inv_v0_s_per_m: C(p.inv_v0_s_per_m),
+        elements: p.elements.iter().map(|c| c.map(C)).collect(),
         gear,
     };
     let c = &s.control;
     let ctl = Control {
         step_s: C(c.step_s),
         max_steps: C(c.max_steps),
-        rest_speed_m_s: C(c.rest_speed_m_s),
         settle_steps: C(c.settle_steps),
         energy_tolerance: C(c.energy_tolerance),
     };
@@ -164,7 +157,7 @@ fn main() {
     let mut ws = Workspace::new(&s.topology);
     let mut track = Track::new(&s.topology, &pc, &y);
     COUNTS.with(|c| c.iter().for_each(|x| x.set(0)));
-    run(&s.topology, &pc, &ctl, &mut y, &mut ws, &mut track, &mut NoObserver);
+    run(&s.topology, &mut pc, &ctl, &mut y, &mut ws, &mut track, &mut NoObserver);
     let steps = track.steps.0;
     let counts: Vec<f64> = COUNTS.with(|c| c.iter().map(|x| x.get() as f64 / steps).collect());
     let flops = counts[ARITH] + counts[DIV];

@@ -7,8 +7,7 @@
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use railimpact::fit::GearFit;
 use railimpact::kernel::{evaluate, BatchOptions, CaseOutputs, Kernel};
-use railimpact::sampling::CaseTable;
-use railimpact::study::{load_study, Study};
+use railimpact::study::{load_study, CaseTable, Study};
 use std::hint::black_box;
 use std::path::Path;
 use std::time::Duration;
@@ -40,7 +39,7 @@ fn case_steps(out: &[CaseOutputs]) -> u64 {
 fn bench(c: &mut Criterion) {
     let (s, fit) = study(None);
     let t = speeds(&s, 64);
-    let one = |kernel, sort| BatchOptions { kernel, threads: Some(1), sort_by_key: sort, ..Default::default() };
+    let one = |kernel, sort| BatchOptions { kernel, sort_by_key: sort, ..BatchOptions::with_threads(Some(1)).unwrap() };
     let steps = case_steps(&eval(&s, &fit, &t, &one(Kernel::Scalar, true)));
 
     let mut g = c.benchmark_group("one_core");
@@ -56,7 +55,7 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(8));
     g.throughput(Throughput::Elements(steps2));
     for threads in [1, 2] {
-        let opts = BatchOptions { threads: Some(threads), ..Default::default() };
+        let opts = BatchOptions::with_threads(Some(threads)).unwrap();
         g.bench_function(format!("lanes_{threads}_threads"), |b| b.iter(|| black_box(eval(&s, &fit, &t2, &opts))));
     }
     g.finish();

@@ -4,15 +4,13 @@
 use crate::{KernelArg, SampleArgs};
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use railimpact::convergence::{largest_good_step, study_steps, DEFAULT_STEPS_S};
-use railimpact::fit::GearFit;
+use railimpact::analysis::convergence::{largest_good_step, study_steps, DEFAULT_STEPS_S};
+use railimpact::analysis::{evaluate_table, mc, paper, sensitivity};
 use railimpact::io::case_file::read_cases;
-use railimpact::io::table::outputs_table;
 use railimpact::io::trace::TraceRecorder;
 use railimpact::io::{write_table, Column, Table};
-use railimpact::kernel::{evaluate, setup, simulate_with, BatchOptions, Isa, Kernel, NoObserver};
-use railimpact::sampling::CaseTable;
-use railimpact::study::{curves::KMH, load_study};
+use railimpact::kernel::{simulate_with, BatchOptions, Isa, Kernel, NoObserver};
+use railimpact::study::{curves::KMH, gear_fit, load_study, setup, CaseTable};
 use std::io::IsTerminal;
 use std::path::Path;
 use std::time::Instant;
@@ -52,19 +50,19 @@ pub fn run(a: &SampleArgs, shard: Option<&str>, target_cov: Option<f64>) -> anyh
     }
     let extra = parse_thresholds(&a.threshold)?;
     let out = a.out.clone().unwrap_or_else(|| default_out(&a.study, "mc"));
-    let opts = railimpact::mc::McOptions {
+    let opts = mc::McOptions {
         samples: a.samples,
         seed: a.seed,
         shard,
         target_cov,
         level: a.level,
         extra_thresholds: extra,
-        batch: BatchOptions { threads: a.threads, ..Default::default() },
+        batch: BatchOptions::with_threads(a.threads)?,
     };
     let bar = progress_bar(a.samples, a.quiet);
-    let result = railimpact::mc::run(&study, &opts, &|k| bar.inc(k as u64))?;
+    let result = mc::run(&study, &opts, &|k| bar.inc(k as u64))?;
     bar.finish_and_clear();
-    railimpact::mc::write_run(&out, &result)?;
+    mc::write_run(&out, &result)?;
     if !a.quiet {
         let f = &result.facts;
         eprintln!(
@@ -111,19 +109,19 @@ fn default_out(study: &Path, folder: &str) -> std::path::PathBuf {
 pub fn sensitivity(a: &SampleArgs, bootstrap: usize) -> anyhow::Result<()> {
     let study = load_study(&a.study, &a.set)?;
     check_level_and_threads(a.level, a.threads)?;
-    let opts = railimpact::sensitivity::SensOptions {
+    let opts = sensitivity::SensOptions {
         samples: a.samples,
         seed: a.seed,
         bootstrap,
         level: a.level,
         extra_thresholds: parse_thresholds(&a.threshold)?,
-        batch: BatchOptions { threads: a.threads, ..Default::default() },
+        batch: BatchOptions::with_threads(a.threads)?,
     };
     let out = a.out.clone().unwrap_or_else(|| default_out(&a.study, "sensitivity"));
     let bar = progress_bar(a.samples * (study.random.len() + 2), a.quiet);
-    let result = railimpact::sensitivity::run(&study, &opts, &|k| bar.inc(k as u64))?;
+    let result = sensitivity::run(&study, &opts, &|k| bar.inc(k as u64))?;
     bar.finish_and_clear();
-    railimpact::sensitivity::write_report(&out, &result)?;
+    sensitivity::write_report(&out, &result)?;
     if !a.quiet {
         eprintln!(
             "{} runs in {:.2} s ({:.3e} case-steps/s); wrote {}/sobol.parquet, regression.parquet, report.md, sobol.svg",
@@ -138,15 +136,15 @@ pub fn sensitivity(a: &SampleArgs, bootstrap: usize) -> anyhow::Result<()> {
 
 pub fn merge(dirs: &[std::path::PathBuf], out: &Path) -> anyhow::Result<()> {
     let refs: Vec<&Path> = dirs.iter().map(|d| d.as_path()).collect();
-    let merged = railimpact::mc::merge(&refs)?;
-    railimpact::mc::write_run(out, &merged)?;
+    let merged = mc::merge(&refs)?;
+    mc::write_run(out, &merged)?;
     eprintln!("merged {} shards, {} cases, into {}", dirs.len(), merged.cases.rows(), out.display());
     Ok(())
 }
 
 pub fn simulate(path: &Path, set: &[String], trace: Option<&Path>, json: bool) -> anyhow::Result<()> {
     let study = load_study(path, set)?;
-    let fit = GearFit::for_study(&study)?;
+    let fit = gear_fit(&study)?;
     let s = setup(&study, &fit);
     let outputs = match trace {
         Some(file) => {
@@ -158,7 +156,7 @@ pub fn simulate(path: &Path, set: &[String], trace: Option<&Path>, json: bool) -
         }
         None => simulate_with(&s, &mut NoObserver).0,
     };
-    let cols = outputs.numeric_columns();
+    let cols = outputs.numeric_columns(&s.topology);
     if json {
         let mut m = serde_json::Map::new();
         for (k, v) in &cols {
@@ -180,6 +178,14 @@ pub fn simulate(path: &Path, set: &[String], trace: Option<&Path>, json: bool) -
         fit.speed_max_m_s / KMH,
         100.0 * fit.worst_relative_residual()
     );
+    if outputs.loop_speed_extrapolated {
+        println!(
+            "note: the impact speed lies outside the tested loops; the nearest tested loop was used (extrapolated)"
+        );
+    }
+    if outputs.gear_solid {
+        println!("note: a draft gear closed past its solid travel; the solid stiffness carried the rest (gear_solid)");
+    }
     let width = cols.iter().map(|(k, _)| k.len()).max().unwrap_or(6);
     for (k, v) in &cols {
         println!("{k:<width$}  {v:.6e}");
@@ -189,10 +195,10 @@ pub fn simulate(path: &Path, set: &[String], trace: Option<&Path>, json: bool) -
 }
 
 pub fn paper(out: &Path, studies: &Path) -> anyhow::Result<()> {
-    let cases = railimpact::paper::load_cases(studies)?;
-    let rows = railimpact::paper::run(&cases)?;
-    railimpact::paper::write_outputs(out, &cases, &rows)?;
-    print!("{}", railimpact::paper::markdown(&rows));
+    let cases = paper::load_cases(studies)?;
+    let rows = paper::run(&cases)?;
+    paper::write_outputs(out, &cases, &rows)?;
+    print!("{}", paper::markdown(&rows));
     println!(
         "wrote {}: paper_cases.csv, paper_cases.parquet, paper_cases.md, gear_fit_residuals.csv, figure6-9 SVGs",
         out.display()
@@ -226,7 +232,7 @@ pub fn eval(
     quiet: bool,
 ) -> anyhow::Result<()> {
     let study = load_study(path, set)?;
-    let fit = GearFit::for_study(&study)?;
+    let fit = gear_fit(&study)?;
     let (names, columns) = read_cases(cases)?;
     let table = CaseTable::new(&study, names, columns, &cases.display().to_string())?;
     if threads == Some(0) {
@@ -239,19 +245,15 @@ pub fn eval(
             KernelArg::Lanes => Kernel::Lanes,
             KernelArg::Scalar => Kernel::Scalar,
         },
-        threads,
-        ..Default::default()
+        ..BatchOptions::with_threads(threads)?
     };
-    // Group lanes by impact speed: cases of similar length end together.
-    let key = |i: usize| table.study(&study, i).striking_car.speed_m_s;
     let started = Instant::now();
-    let outputs = evaluate(n, |i| table.setup(&study, &fit, i), key, &opts, |k| bar.inc(k as u64));
+    let ev = evaluate_table(&study, &fit, &table, &opts, &|k| bar.inc(k as u64));
     let seconds = started.elapsed().as_secs_f64();
     bar.finish_and_clear();
-    write_table(out, &outputs_table(&table.names, &table.columns, &outputs))?;
+    write_table(out, &ev.table(Vec::new(), &table))?;
     if !quiet {
-        let steps: u64 = outputs.iter().map(|o| o.steps).sum();
-        let not_ok = outputs.iter().filter(|o| o.status.as_str() != "ok").count();
+        let (steps, not_ok) = (ev.steps(), ev.not_ok());
         eprintln!(
             "{n} cases ({not_ok} not ok) in {seconds:.3} s: {:.1} cases/s, {:.3e} case-steps/s ({} kernel, {}); wrote {}",
             n as f64 / seconds,
@@ -275,7 +277,7 @@ pub fn convergence(
     out: Option<&Path>,
 ) -> anyhow::Result<()> {
     let study = load_study(path, set)?;
-    let fit = GearFit::for_study(&study)?;
+    let fit = gear_fit(&study)?;
     let steps: Vec<f64> = DEFAULT_STEPS_S.iter().copied().filter(|&h| h > reference_step_s).collect();
     let (reference, results) = study_steps(&study, &fit, reference_step_s, &steps);
     println!(

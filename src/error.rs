@@ -43,6 +43,8 @@ pub enum Error {
     Io { path: PathBuf, source: std::io::Error },
     #[error("{path}: {reason}")]
     Output { path: PathBuf, reason: String },
+    #[error("cannot start {threads} worker threads: {source}")]
+    ThreadPool { threads: usize, source: rayon::ThreadPoolBuildError },
 }
 
 impl Error {

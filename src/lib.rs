@@ -4,21 +4,25 @@
 //! car-to-car end impact" (cited as *seed eq. N*). Data flows one way:
 //!
 //! ```text
-//! study (TOML, validated) -> fit (draft-gear loops) -> kernel (RK4 step loop) <- model (forces, pure)
-//!                                                      kernel outputs -> io (CSV, Parquet, SVG)
+//! data:    study file -> study (validated, SI; fit of the gear loops) -> kernel inputs (Setup)
+//!          -> kernel (lockstep RK4 steps over the model's forces) -> per-case outputs
+//!          -> stats (exceedance, fragility, Sobol') -> io (Parquet, CSV, SVG, reports)
+//! imports: analysis (mc, sensitivity, convergence, paper) -> study, sampling, stats, io
+//!          -> kernel -> model;  fit -> model;  error and linalg are leaves
 //! ```
+//!
+//! `model` is the physics (pure, generic over the lane type); `kernel` integrates it and imports
+//! only `model`; `sampling` and `stats` are pure functions of numbers; `study` turns TOML into
+//! kernel inputs; `analysis` holds the one evaluation pipeline and the workflows on top of it.
 
-pub mod convergence;
+pub mod analysis;
 pub mod error;
 pub mod fit;
 pub mod io;
 pub mod kernel;
-pub mod mc;
+pub mod linalg;
 pub mod model;
-pub mod paper;
-pub mod report;
 pub mod sampling;
-pub mod sensitivity;
 pub mod stats;
 pub mod study;
 

@@ -4,18 +4,18 @@
 mod common;
 
 use common::*;
-use railimpact::model::system::Topology;
+use railimpact::model::Kind;
 
 #[test]
 fn linear_spring_coupling_peak_force_and_momentum() {
     // Two cars, no ladings, a linear "gear": the coupler is a spring of k = k_gear / 2 on the
     // cars' closing. Peak force of a spring impact: v sqrt(k m_red).
     let (m_l, m_c, v, k_gear) = (80e3, 25e3, 2.0, 4e7);
-    let topo = Topology { support: vec![], links: vec![] };
-    let p = params(&[m_l, m_c], linear_gear(k_gear));
-    let mut y0 = vec![0.0; topo.state_len()];
+    let sys = system(&[m_l, m_c], &[], linear_gear(k_gear));
+    let topo = &sys.topo;
+    let mut y0 = sys.rest();
     y0[topo.v(0)] = v;
-    let (out, y) = run_case(&topo, &p, &control(1e-5, 1.0), &y0);
+    let (out, y) = sys.run(&control(1e-5, 1.0), &y0);
     let m_red = m_l * m_c / (m_l + m_c);
     let k = k_gear / 2.0;
     let expected = v * (k * m_red).sqrt();
@@ -36,15 +36,14 @@ fn constant_push_slip(v0_m_s: f64) -> (f64, f64, f64) {
     // A constant coupler force F accelerates the struck car at a_c = (F − μ m g)/M while the
     // lading, sliding, accelerates at μ g: slip = ½ (a_c − μ g) T².
     let (m_l, m_c, m_1, mu, g, f) = (1e9, 20e3, 10e3, 0.3, 9.81, 100e3);
-    let topo = Topology { support: vec![1], links: vec![] };
-    let mut p = params(&[m_l, m_c, m_1], constant_gear(f));
-    p.friction_capacity_n[0] = mu * m_1 * g;
-    p.inv_v0_s_per_m = 1.0 / v0_m_s;
-    let mut y0 = vec![0.0; topo.state_len()];
+    let mut sys = system(&[m_l, m_c, m_1], &[1], constant_gear(f));
+    sys.contact(0, mu * m_1 * g, 0.0, 0.0).v0(v0_m_s);
+    let topo = &sys.topo;
+    let mut y0 = sys.rest();
     y0[topo.x(0)] = 1e-9; // gap just closed at t = 0
     y0[topo.v(0)] = 20.0; // the (very heavy) striking car keeps pushing throughout
     let t_end = 0.5;
-    let (out, _) = run_case(&topo, &p, &control(1e-5, t_end), &y0);
+    let (out, _) = sys.run(&control(1e-5, t_end), &y0);
     let a_c = (f - mu * m_1 * g) / m_c;
     let expected = 0.5 * (a_c - mu * g) * t_end * t_end;
     assert!((out.peak_accel_m_s2[2] - mu * g).abs() < 1e-9, "lading acceleration {}", out.peak_accel_m_s2[2]);
@@ -70,13 +69,13 @@ fn oscillator_error(h: f64) -> f64 {
     // r'' = −ω² r, r(0) = 0, r'(0) = −v, so r(t) = −(v/ω) sin ωt. The striking car stands still
     // behind, so the gap opens and the gear never acts.
     let (m_c, m_1, k, v) = (20e3, 30e3, 1.2e6, 1.0);
-    let topo = Topology { support: vec![1], links: vec![] };
-    let mut p = params(&[50e3, m_c, m_1], linear_gear(1e7));
-    p.contact_k_n_per_m[0] = k;
-    let mut y0 = vec![0.0; topo.state_len()];
+    let mut sys = system(&[50e3, m_c, m_1], &[1], linear_gear(1e7));
+    sys.contact(0, 0.0, k, 0.0);
+    let topo = &sys.topo;
+    let mut y0 = sys.rest();
     y0[topo.v(1)] = v;
     let t_end = 1.0;
-    let (_, y) = run_case(&topo, &p, &control(h, t_end), &y0);
+    let (_, y) = sys.run(&control(h, t_end), &y0);
     let omega = (k * (1.0 / m_c + 1.0 / m_1)).sqrt();
     let exact = -(v / omega) * (omega * t_end).sin();
     (y[topo.x(2)] - y[topo.x(1)] - exact).abs()
@@ -95,16 +94,12 @@ fn rk4_is_fourth_order() {
 fn energy_balance_closes_on_a_damped_strapped_lading() {
     // Friction, a spring and a damper on the same pair, plus a link: every dissipation path is
     // exercised and the balance must still close.
-    let topo = Topology { support: vec![1, 2], links: vec![(1, 3)] };
-    let mut p = params(&[90e3, 22e3, 30e3, 20e3], linear_gear(5e7));
-    p.friction_capacity_n = vec![0.4 * 50e3 * 9.81, 0.3 * 20e3 * 9.81];
-    p.contact_k_n_per_m = vec![2e5, 0.0];
-    p.contact_c_n_s_per_m = vec![1e4, 0.0];
-    p.link_k_n_per_m = vec![1e5];
-    p.link_c_n_s_per_m = vec![5e3];
-    let mut y0 = vec![0.0; topo.state_len()];
-    y0[topo.v(0)] = 2.0;
-    let (out, _) = run_case(&topo, &p, &control(1e-5, 1.5), &y0);
+    let mut sys = system(&[90e3, 22e3, 30e3, 20e3], &[1, 2], linear_gear(5e7));
+    sys.contact(0, 0.4 * 50e3 * 9.81, 2e5, 1e4).contact(1, 0.3 * 20e3 * 9.81, 0.0, 0.0);
+    sys.element(Kind::SpringDamper, 1, 3, "link", &[], [1e5, 5e3, 0.0, 0.0, 0.0, 0.0]);
+    let mut y0 = sys.rest();
+    y0[sys.topo.v(0)] = 2.0;
+    let (out, _) = sys.run(&control(1e-5, 1.5), &y0);
     assert!(
         out.energy_residual_j.abs() < 1e-6 * out.initial_energy_j,
         "residual {} of {}",

@@ -5,8 +5,8 @@
 use railimpact::fit::GearFit;
 use railimpact::kernel::batch::{run_group, Isa};
 use railimpact::kernel::{evaluate, simulate, BatchOptions, CaseOutputs, Kernel, Setup};
-use railimpact::sampling::CaseTable;
-use railimpact::study::{load_study, Study};
+use railimpact::model::system::Topology;
+use railimpact::study::{load_study, setup, topology, CaseTable, Study};
 use std::path::Path;
 
 fn study() -> (Study, GearFit) {
@@ -38,10 +38,10 @@ fn run(study: &Study, fit: &GearFit, t: &CaseTable, opts: &BatchOptions) -> Vec<
     evaluate(t.len(), |i| t.setup(study, fit, i), |i| t.columns[0][i], opts, |_| {})
 }
 
-fn assert_bit_identical(a: &[CaseOutputs], b: &[CaseOutputs], what: &str) {
+fn assert_bit_identical(topo: &Topology, a: &[CaseOutputs], b: &[CaseOutputs], what: &str) {
     assert_eq!(a.len(), b.len());
     for (i, (x, y)) in a.iter().zip(b).enumerate() {
-        let (cx, cy) = (x.numeric_columns(), y.numeric_columns());
+        let (cx, cy) = (x.numeric_columns(topo), y.numeric_columns(topo));
         for ((name, u), (_, v)) in cx.iter().zip(&cy) {
             assert_eq!(u.to_bits(), v.to_bits(), "{what}: case {i} column {name}: {u} vs {v}");
         }
@@ -55,13 +55,13 @@ fn lockstep_matches_scalar_bit_for_bit_with_a_partial_group() {
     let t = random_cases(&s, 21, 7); // 2 full groups of 8 and a partial one of 5
     let scalar = run(&s, &fit, &t, &BatchOptions { kernel: Kernel::Scalar, ..Default::default() });
     let lanes = run(&s, &fit, &t, &BatchOptions { kernel: Kernel::Lanes, ..Default::default() });
-    assert_bit_identical(&scalar, &lanes, "scalar vs lanes");
+    assert_bit_identical(&topology(&s), &scalar, &lanes, "scalar vs lanes");
     assert!(scalar.iter().all(|o| o.status.as_str() == "ok"));
     // Every ISA this machine has gives the same bits too.
     let setups: Vec<Setup> = (0..5).map(|i| t.setup(&s, &fit, i)).collect();
     let reference: Vec<CaseOutputs> = setups.iter().map(simulate).collect();
     for isa in [Isa::Portable, Isa::Avx2, Isa::Avx512] {
-        assert_bit_identical(&reference, &run_group(&setups, isa), isa.as_str());
+        assert_bit_identical(&topology(&s), &reference, &run_group(&setups, isa), isa.as_str());
     }
 }
 
@@ -69,15 +69,15 @@ fn lockstep_matches_scalar_bit_for_bit_with_a_partial_group() {
 fn outputs_do_not_depend_on_threads_chunking_or_grouping() {
     let (s, fit) = study();
     let t = random_cases(&s, 37, 11);
-    let base = run(&s, &fit, &t, &BatchOptions { threads: Some(1), ..Default::default() });
+    let base = run(&s, &fit, &t, &BatchOptions::with_threads(Some(1)).unwrap());
     for opts in [
-        BatchOptions { threads: Some(2), ..Default::default() },
-        BatchOptions { threads: Some(2), chunk_cases: 8, ..Default::default() },
-        BatchOptions { threads: Some(1), chunk_cases: 13, sort_by_key: false, ..Default::default() },
-        BatchOptions { threads: Some(3), chunk_cases: 1, ..Default::default() },
+        BatchOptions::with_threads(Some(2)).unwrap(),
+        BatchOptions { chunk_cases: 8, ..BatchOptions::with_threads(Some(2)).unwrap() },
+        BatchOptions { chunk_cases: 13, sort_by_key: false, ..BatchOptions::with_threads(Some(1)).unwrap() },
+        BatchOptions { chunk_cases: 1, ..BatchOptions::with_threads(Some(3)).unwrap() },
     ] {
         let other = run(&s, &fit, &t, &opts);
-        assert_bit_identical(&base, &other, &format!("{opts:?}"));
+        assert_bit_identical(&topology(&s), &base, &other, &format!("{opts:?}"));
     }
 }
 
@@ -91,11 +91,11 @@ fn an_unstable_lane_is_flagged_and_leaves_its_neighbours_alone() {
     // diverges.
     let mut bad_study = t.study(&s, 3);
     bad_study.solver.step_s = 2e-3;
-    setups[3] = railimpact::kernel::setup(&bad_study, &fit);
+    setups[3] = setup(&bad_study, &fit);
     let out = run_group(&setups, Isa::detect());
     assert_eq!(out[3].status.as_str(), "unstable", "lane 3: {:?}", out[3]);
     let others: Vec<CaseOutputs> = out.iter().enumerate().filter(|(i, _)| *i != 3).map(|(_, o)| o.clone()).collect();
     let expected: Vec<CaseOutputs> = good.iter().enumerate().filter(|(i, _)| *i != 3).map(|(_, o)| o.clone()).collect();
-    assert_bit_identical(&expected, &others, "neighbours of an unstable lane");
+    assert_bit_identical(&topology(&s), &expected, &others, "neighbours of an unstable lane");
     assert_eq!(simulate(&setups[3]).status.as_str(), "unstable", "the scalar path agrees");
 }

@@ -3,14 +3,12 @@
 //! Latin hypercube, the rank correlation of the copula; and reproducibility across threads, batch
 //! sizes and shards, with the documented Parquet schema.
 
-use railimpact::fit::GearFit;
+use railimpact::analysis::mc::{self, McOptions, McRun};
 use railimpact::io::table::{read_parquet, to_parquet};
 use railimpact::io::Column;
-use railimpact::kernel::{setup, simulate, BatchOptions};
-use railimpact::mc::{self, McOptions, McRun};
-use railimpact::sampling::design::Design;
+use railimpact::kernel::{simulate, BatchOptions};
 use railimpact::stats::clopper_pearson;
-use railimpact::study::{curves::KMH, load_study, Study};
+use railimpact::study::{curves::KMH, gear_fit, load_study, setup, Study};
 use rand::{Rng, SeedableRng};
 use std::path::{Path, PathBuf};
 
@@ -40,7 +38,7 @@ fn exceedance_estimate_covers_the_probability_known_from_the_deterministic_model
     // Only the impact speed is random, uniform on [5, 8] km/h; slip grows with speed, so
     // P(slip > s) = P(v > v*) = (8 − v*)/3 with v* the speed whose slip is s (bisection).
     let study = paper_case1(&["striking_car.speed_kmh={ dist = \"uniform\", min = 5.0, max = 8.0 }"]);
-    let fit = GearFit::fit(&study.draft_gear.loops, "mt2").unwrap();
+    let fit = gear_fit(&study).unwrap();
     let slip_at = |v: f64| {
         let mut s = study.clone();
         s.striking_car.speed_m_s = v * KMH;
@@ -103,7 +101,7 @@ fn latin_hypercube_puts_one_case_in_each_stratum_and_the_copula_gives_the_rank_c
         "sampling.method=\"latin_hypercube\"",
     ]);
     let n = 500;
-    let d = Design::new(&study, 3, n).unwrap();
+    let d = study.design(3, n).unwrap();
     let cols = d.columns(&(0..n as u64).collect::<Vec<_>>());
     for (k, (lo, hi)) in [(5.0, 8.0), (0.3, 0.5)].iter().enumerate() {
         let mut strata: Vec<usize> = cols[k].iter().map(|x| ((x - lo) / (hi - lo) * n as f64) as usize).collect();
@@ -117,7 +115,7 @@ fn latin_hypercube_puts_one_case_in_each_stratum_and_the_copula_gives_the_rank_c
     ]);
     s.sampling.correlations = vec![(0, 1, 0.6)];
     let n = 4000;
-    let d = Design::new(&s, 11, n).unwrap();
+    let d = s.design(11, n).unwrap();
     let cols = d.columns(&(0..n as u64).collect::<Vec<_>>());
     let rank = |v: &[f64]| {
         let mut idx: Vec<usize> = (0..v.len()).collect();
@@ -161,15 +159,14 @@ fn outputs_are_bit_identical_across_threads_batch_sizes_and_shards() {
     let study = small_study();
     let n = 45;
     let base_opts = options(n, 2026);
-    let one =
-        run(&study, &McOptions { batch: BatchOptions { threads: Some(1), ..Default::default() }, ..base_opts.clone() });
+    let one = run(&study, &McOptions { batch: BatchOptions::with_threads(Some(1)).unwrap(), ..base_opts.clone() });
     let reference = parquet_bytes(&one);
     for batch in [
-        BatchOptions { threads: Some(2), ..Default::default() },
-        BatchOptions { threads: Some(2), chunk_cases: 5, ..Default::default() },
-        BatchOptions { threads: Some(1), chunk_cases: 64, sort_by_key: false, ..Default::default() },
+        BatchOptions::with_threads(Some(2)).unwrap(),
+        BatchOptions { chunk_cases: 5, ..BatchOptions::with_threads(Some(2)).unwrap() },
+        BatchOptions { chunk_cases: 64, sort_by_key: false, ..BatchOptions::with_threads(Some(1)).unwrap() },
     ] {
-        let other = run(&study, &McOptions { batch, ..base_opts.clone() });
+        let other = run(&study, &McOptions { batch: batch.clone(), ..base_opts.clone() });
         assert!(parquet_bytes(&other) == reference, "{batch:?}");
     }
     // Three shards, written and merged, give the unsharded files.

@@ -1,7 +1,7 @@
 //! The seed paper's qualitative findings (Section 4.4, Figures 6–8) and the energy balance, on
 //! the three Table 1 cases at 5–8 km/h, as `railimpact paper` runs them.
 
-use railimpact::paper::{load_cases, run, PaperRow, SPEEDS_KMH};
+use railimpact::analysis::paper::{load_cases, run, PaperRow, SPEEDS_KMH};
 use std::path::Path;
 use std::sync::OnceLock;
 

@@ -21,10 +21,10 @@
 //! fitted: at `Δx <= 0` the gear force is zero by the contact rule, and the preload jump of the
 //! loading branch happens there.
 
-use super::nnls::{lstsq, nnls};
+use super::loops::GearLoops;
 use crate::error::InputError;
+use crate::linalg::{lstsq, nnls};
 use crate::model::gear::{gear_force, GearLaw, GEAR_COEFFS, GEAR_DEGREE};
-use crate::study::GearLoops;
 
 /// Largest degree of the fit in impact speed.
 pub const MAX_SPEED_DEGREE: usize = 3;
@@ -163,12 +163,6 @@ impl GearFit {
         }
         fit.residuals = fit.compute_residuals(loops);
         Ok(fit)
-    }
-
-    /// The fit of a study's draft-gear loops (errors name the curve file).
-    pub fn for_study(study: &crate::study::Study) -> Result<GearFit, InputError> {
-        let g = &study.draft_gear;
-        GearFit::fit(&g.loops, &g.curves_path.display().to_string())
     }
 
     /// `u = (V − V_min)/(V_max − V_min)` clamped to `[0, 1]` (0 with a single loop).

@@ -3,6 +3,8 @@
 //! leaves a truncated file under the final name.
 
 use crate::error::{Error, Result};
+use crate::kernel::CaseOutputs;
+use crate::model::system::Topology;
 use arrow::array::{ArrayRef, Float64Array, StringArray, UInt64Array};
 use arrow::datatypes::{DataType, Field, Schema};
 use arrow::record_batch::RecordBatch;
@@ -154,23 +156,22 @@ pub fn write_table(path: &Path, t: &Table) -> Result<()> {
 
 /// Input columns followed by every per-case output and `status`, one row per case.
 pub fn outputs_table(
+    topo: &Topology,
     input_names: &[String],
     input_columns: &[Vec<f64>],
-    outputs: &[crate::kernel::CaseOutputs],
+    outputs: &[CaseOutputs],
 ) -> Table {
     let mut t = Table::default();
     for (n, c) in input_names.iter().zip(input_columns) {
         t.push(n.clone(), Column::F64(c.clone()));
     }
-    if let Some(first) = outputs.first() {
-        let names: Vec<String> = first.numeric_columns().into_iter().map(|(n, _)| n).collect();
-        let rows: Vec<Vec<(String, f64)>> = outputs.iter().map(|o| o.numeric_columns()).collect();
-        for (c, name) in names.iter().enumerate() {
-            if name == "steps" {
-                t.push(name.clone(), Column::U64(outputs.iter().map(|o| o.steps).collect()));
-            } else {
-                t.push(name.clone(), Column::F64(rows.iter().map(|r| r[c].1).collect()));
-            }
+    let names = CaseOutputs::column_names(topo);
+    let rows: Vec<Vec<f64>> = outputs.iter().map(|o| o.values(topo)).collect();
+    for (c, name) in names.iter().enumerate() {
+        if name == "steps" {
+            t.push(name.clone(), Column::U64(outputs.iter().map(|o| o.steps).collect()));
+        } else {
+            t.push(name.clone(), Column::F64(rows.iter().map(|r| r[c]).collect()));
         }
     }
     t.push("status", Column::Str(outputs.iter().map(|o| o.status.as_str().to_string()).collect()));

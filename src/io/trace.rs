@@ -1,17 +1,20 @@
 //! The time history of one case, recorded by an [`Observer`] at a fixed output interval:
 //! `t_s`, each body's `x_<body>_m`, `v_<body>_m_s`, `a_<body>_m_s2`, `gear_travel_m`,
-//! `gear_force_n`, and `contact_force_lading_<i>_n` (force on lading i from its support).
+//! `gear_force_n`, `contact_force_lading_<i>_n` (force on lading i from its support), and
+//! `force_<NAME>_n` for every other element (a link, a lashing, a blocking: its force on its body).
 
 use super::table::{Column, Table};
+use crate::kernel::outputs::body_column_name;
 use crate::kernel::Observer;
 use crate::model::system::{Coupler, Topology};
-use crate::study::Study;
 
 /// Collects every `every`-th step (and always the last one seen).
 pub struct TraceRecorder {
     every: usize,
     step_s: f64,
     n_bodies: usize,
+    /// Names of the element force columns.
+    element_columns: Vec<String>,
     columns: Vec<Vec<f64>>,
     /// The latest step seen and its row (reused, so recording allocates nothing per step).
     last_step: Option<usize>,
@@ -23,8 +26,21 @@ impl TraceRecorder {
     pub fn new(topo: &Topology, step_s: f64, output_interval_s: f64, t_end_s: f64) -> Self {
         let every = ((output_interval_s / step_s).round() as usize).max(1);
         let rows = (t_end_s / (step_s * every as f64)) as usize + 2;
-        let n_cols = 1 + 3 * topo.n_bodies() + 2 + topo.n_ladings();
+        let element_columns: Vec<String> = topo
+            .elements
+            .iter()
+            .enumerate()
+            .map(|(e, slot)| {
+                if e < topo.n_ladings() {
+                    format!("contact_force_lading_{}_n", e + 1)
+                } else {
+                    format!("force_{}_n", slot.name)
+                }
+            })
+            .collect();
+        let n_cols = 1 + 3 * topo.n_bodies() + 2 + element_columns.len();
         TraceRecorder {
+            element_columns,
             every,
             step_s,
             n_bodies: topo.n_bodies(),
@@ -48,11 +64,11 @@ impl TraceRecorder {
         let nb = self.n_bodies;
         let mut names = vec!["t_s".to_string()];
         for (stem, unit) in [("x", "m"), ("v", "m_s"), ("a", "m_s2")] {
-            names.extend((0..nb).map(|b| format!("{stem}_{}_{unit}", Study::body_column_name(b))));
+            names.extend((0..nb).map(|b| format!("{stem}_{}_{unit}", body_column_name(b))));
         }
         names.push("gear_travel_m".into());
         names.push("gear_force_n".into());
-        names.extend((0..nb - 2).map(|j| format!("contact_force_lading_{}_n", j + 1)));
+        names.extend(self.element_columns);
         let mut t = Table::default();
         for (n, c) in names.into_iter().zip(self.columns) {
             t.push(n, Column::F64(c));
@@ -62,7 +78,7 @@ impl TraceRecorder {
 }
 
 impl Observer<f64> for TraceRecorder {
-    fn on_step(&mut self, step: usize, y: &[f64], dydt: &[f64], c: &Coupler<f64>, contact: &[f64]) {
+    fn on_step(&mut self, step: usize, y: &[f64], dydt: &[f64], c: &Coupler<f64>, element_force_n: &[f64]) {
         let nb = self.n_bodies;
         let r = &mut self.row;
         r.clear();
@@ -72,7 +88,7 @@ impl Observer<f64> for TraceRecorder {
         r.extend_from_slice(&dydt[nb..2 * nb]);
         r.push(c.travel_m);
         r.push(c.force_n);
-        r.extend_from_slice(contact);
+        r.extend_from_slice(element_force_n);
         if step.is_multiple_of(self.every) {
             self.push_row();
         }

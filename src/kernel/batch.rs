@@ -18,12 +18,14 @@ use super::case::{run, Control, NoObserver, Track};
 use super::outputs::CaseOutputs;
 use super::rk4::Workspace;
 use super::setup::Setup;
+use crate::error::Error;
 use crate::model::gear::GearLaw;
 use crate::model::system::Params;
 use crate::model::Lane;
 #[cfg(not(target_arch = "x86_64"))]
 use crate::model::Wide;
 use rayon::prelude::*;
+use std::sync::Arc;
 
 /// Cases per lockstep group (two AVX-512 registers of `f64`).
 pub const LANES: usize = 16;
@@ -76,14 +78,14 @@ pub enum Isa {
 }
 
 impl Isa {
-    /// The best this CPU supports.
+    /// The best this CPU supports: every feature the ISA's entry point is compiled with.
     pub fn detect() -> Isa {
         #[cfg(target_arch = "x86_64")]
         {
-            if std::is_x86_feature_detected!("avx512f") {
+            if has_avx512() {
                 return Isa::Avx512;
             }
-            if std::is_x86_feature_detected!("avx2") {
+            if has_avx2() {
                 return Isa::Avx2;
             }
         }
@@ -98,24 +100,53 @@ impl Isa {
     }
 }
 
+/// The features [`group_avx512`] is compiled with.
+#[cfg(target_arch = "x86_64")]
+fn has_avx512() -> bool {
+    std::is_x86_feature_detected!("avx512f") && has_avx2()
+}
+
+/// The features [`group_avx2`] is compiled with.
+#[cfg(target_arch = "x86_64")]
+fn has_avx2() -> bool {
+    std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("avx")
+}
+
 /// How a batch is run.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct BatchOptions {
     pub kernel: Kernel,
-    /// Worker threads; `None`: all cores.
-    pub threads: Option<usize>,
+    /// The worker pool; `None`: rayon's global pool (all cores). Built once by
+    /// [`BatchOptions::with_threads`] and shared by every batch of a run.
+    pub pool: Option<Arc<rayon::ThreadPool>>,
     /// Cases handed to a worker at a time (a multiple of [`LANES`] is best).
     pub chunk_cases: usize,
     /// Order cases by this key (e.g. impact speed) before grouping, so a group's lanes end at
     /// similar times. Results are returned in case order either way.
     pub sort_by_key: bool,
-    /// The lockstep ISA; `None`: [`Isa::detect`].
+    /// The lockstep ISA; `None`: [`Isa::detect`]. An ISA the CPU lacks falls back to the baseline.
     pub isa: Option<Isa>,
 }
 
 impl Default for BatchOptions {
     fn default() -> Self {
-        BatchOptions { kernel: Kernel::Lanes, threads: None, chunk_cases: LANES, sort_by_key: true, isa: None }
+        BatchOptions { kernel: Kernel::Lanes, pool: None, chunk_cases: LANES, sort_by_key: true, isa: None }
+    }
+}
+
+impl BatchOptions {
+    /// Default options with a pool of `threads` workers (`None`: all cores).
+    pub fn with_threads(threads: Option<usize>) -> Result<Self, Error> {
+        let pool = match threads {
+            None => None,
+            Some(t) => Some(Arc::new(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(t)
+                    .build()
+                    .map_err(|source| Error::ThreadPool { threads: t, source })?,
+            )),
+        };
+        Ok(BatchOptions { pool, ..Default::default() })
     }
 }
 
@@ -144,17 +175,16 @@ fn pack_gear<L: GroupLane>(lanes: &[&Params<f64>]) -> GearLaw<L> {
     }
 }
 
-/// Packs up to [`LANES`] cases' parameters, padding by repeating the last one.
+/// Packs up to [`LANES`] cases' parameters, padding by repeating the last one. Every element
+/// kind packs the same way: its coefficient array, coefficient by coefficient.
 pub fn pack_params<L: GroupLane>(lanes: &[&Params<f64>]) -> Params<L> {
+    let n = lanes.len();
     Params {
         mass_kg: pack_vec(lanes, |p| &p.mass_kg),
         inv_mass_per_kg: pack_vec(lanes, |p| &p.inv_mass_per_kg),
-        friction_capacity_n: pack_vec(lanes, |p| &p.friction_capacity_n),
-        contact_k_n_per_m: pack_vec(lanes, |p| &p.contact_k_n_per_m),
-        contact_c_n_s_per_m: pack_vec(lanes, |p| &p.contact_c_n_s_per_m),
-        link_k_n_per_m: pack_vec(lanes, |p| &p.link_k_n_per_m),
-        link_c_n_s_per_m: pack_vec(lanes, |p| &p.link_c_n_s_per_m),
-        inv_v0_s_per_m: pack(lanes.len(), |l| lanes[l].inv_v0_s_per_m),
+        elements: (0..lanes[0].elements.len())
+            .map(|e| std::array::from_fn(|i| pack(n, |l| lanes[l].elements[e][i])))
+            .collect(),
         gear: pack_gear(lanes),
     }
 }
@@ -167,9 +197,10 @@ pub fn run_group(setups: &[Setup], isa: Isa) -> Vec<CaseOutputs> {
     {
         use crate::model::simd_x86::Sse2;
         match isa {
-            // SAFETY: the CPU has the features: checked right here.
-            Isa::Avx512 if std::is_x86_feature_detected!("avx512f") => unsafe { group_avx512(setups) },
-            Isa::Avx2 if std::is_x86_feature_detected!("avx2") => unsafe { group_avx2(setups) },
+            // SAFETY: every feature the entry point is compiled with is present: checked here.
+            Isa::Avx512 if has_avx512() => unsafe { group_avx512(setups) },
+            // SAFETY: as above.
+            Isa::Avx2 if has_avx2() => unsafe { group_avx2(setups) },
             _ => run_group_as::<Sse2>(setups),
         }
     }
@@ -180,12 +211,16 @@ pub fn run_group(setups: &[Setup], isa: Isa) -> Vec<CaseOutputs> {
     }
 }
 
+/// # Safety
+/// The CPU must have AVX-512F, AVX2 and AVX ([`has_avx512`]).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx2,avx")]
 unsafe fn group_avx512(setups: &[Setup]) -> Vec<CaseOutputs> {
     run_group_as::<crate::model::simd_x86::Avx512>(setups)
 }
 
+/// # Safety
+/// The CPU must have AVX2 and AVX ([`has_avx2`]).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,avx")]
 unsafe fn group_avx2(setups: &[Setup]) -> Vec<CaseOutputs> {
@@ -199,50 +234,72 @@ fn run_group_as<L: GroupLane>(setups: &[Setup]) -> Vec<CaseOutputs> {
     let topo = &setups[0].topology;
     let n = setups.len();
     let params: Vec<&Params<f64>> = setups.iter().map(|s| &s.params).collect();
-    let p: Params<L> = pack_params(&params);
+    let mut p: Params<L> = pack_params(&params);
     let c = |f: fn(&Control<f64>) -> f64| pack::<L>(n, |l| f(&setups[l].control));
     let ctl = Control {
         step_s: c(|c| c.step_s),
         max_steps: c(|c| c.max_steps),
-        rest_speed_m_s: c(|c| c.rest_speed_m_s),
         settle_steps: c(|c| c.settle_steps),
         energy_tolerance: c(|c| c.energy_tolerance),
     };
     let mut y: Vec<L> = (0..topo.state_len()).map(|i| pack(n, |l| setups[l].y0[i])).collect();
     let mut ws = Workspace::new(topo);
     let mut track = Track::new(topo, &p, &y);
-    run(topo, &p, &ctl, &mut y, &mut ws, &mut track, &mut NoObserver);
-    let lanes = |v: &[L]| -> Vec<[f64; LANES]> { v.iter().map(|w| w.to_array()).collect() };
+    run(topo, &mut p, &ctl, &mut y, &mut ws, &mut track, &mut NoObserver);
+    let y = unpack_vec(&y);
+    unpack_track(&track)
+        .into_iter()
+        .take(n)
+        .enumerate()
+        .map(|(l, t)| CaseOutputs::from_track(&setups[l], &t, &y[l]))
+        .collect()
+}
+
+/// `v[i]` lane by lane: element `l` of the result holds lane `l` of every entry.
+fn unpack_vec<L: GroupLane>(v: &[L]) -> Vec<Vec<f64>> {
+    let arrays: Vec<[f64; LANES]> = v.iter().map(|w| w.to_array()).collect();
+    (0..LANES).map(|l| arrays.iter().map(|a| a[l]).collect()).collect()
+}
+
+/// A group's track, one scalar track per lane.
+fn unpack_track<L: GroupLane>(t: &Track<L>) -> Vec<Track<f64>> {
     let one = |w: L| w.to_array();
-    let (y, slip, slip_s, accel) = (
-        lanes(&y),
-        lanes(&track.max_slip_lading_m),
-        lanes(&track.max_slip_on_support_m),
-        lanes(&track.peak_accel_m_s2),
+    let (status, steps, rest, travel, force, e0, res, brk) = (
+        one(t.status),
+        one(t.steps),
+        one(t.rest_steps),
+        one(t.max_gear_travel_m),
+        one(t.peak_coupler_force_n),
+        one(t.initial_energy_j),
+        one(t.energy_residual_j),
+        one(t.work_break_j),
     );
-    let (status, steps, rest) = (one(track.status), one(track.steps), one(track.rest_steps));
-    let (travel, force, e0, res) = (
-        one(track.max_gear_travel_m),
-        one(track.peak_coupler_force_n),
-        one(track.initial_energy_j),
-        one(track.energy_residual_j),
+    let (slip, towards, away, slip_s, accel, peak, broken) = (
+        unpack_vec(&t.max_slip_lading_m),
+        unpack_vec(&t.max_towards_impact_m),
+        unpack_vec(&t.max_away_from_impact_m),
+        unpack_vec(&t.max_slip_on_support_m),
+        unpack_vec(&t.peak_accel_m_s2),
+        unpack_vec(&t.peak_element_force_n),
+        unpack_vec(&t.broken),
     );
-    (0..n)
-        .map(|l| {
-            let col = |v: &[[f64; LANES]]| v.iter().map(|a| a[l]).collect::<Vec<f64>>();
-            let t = Track {
-                status: status[l],
-                steps: steps[l],
-                rest_steps: rest[l],
-                max_slip_lading_m: col(&slip),
-                max_slip_on_support_m: col(&slip_s),
-                max_gear_travel_m: travel[l],
-                peak_coupler_force_n: force[l],
-                peak_accel_m_s2: col(&accel),
-                initial_energy_j: e0[l],
-                energy_residual_j: res[l],
-            };
-            CaseOutputs::from_track(topo, &t, &col(&y), setups[l].control.step_s)
+    (0..LANES)
+        .map(|l| Track {
+            status: status[l],
+            steps: steps[l],
+            rest_steps: rest[l],
+            max_slip_lading_m: slip[l].clone(),
+            max_towards_impact_m: towards[l].clone(),
+            max_away_from_impact_m: away[l].clone(),
+            max_slip_on_support_m: slip_s[l].clone(),
+            max_gear_travel_m: travel[l],
+            peak_coupler_force_n: force[l],
+            peak_accel_m_s2: accel[l].clone(),
+            peak_element_force_n: peak[l].clone(),
+            broken: broken[l].clone(),
+            work_break_j: brk[l],
+            initial_energy_j: e0[l],
+            energy_residual_j: res[l],
         })
         .collect()
 }
@@ -277,8 +334,8 @@ where
             })
             .collect()
     };
-    let sorted = match opts.threads {
-        Some(t) => rayon::ThreadPoolBuilder::new().num_threads(t).build().expect("thread pool").install(work),
+    let sorted = match &opts.pool {
+        Some(pool) => pool.install(work),
         None => work(),
     };
     let mut out: Vec<Option<CaseOutputs>> = vec![None; n];

@@ -1,25 +1,42 @@
 //! Advancing cases from impact to rest: the step loop, its stopping rule, and what it tracks.
 //!
 //! In: a topology, parameters and [`Control`] for one case or one case per lane, and the initial
-//! state. Out: a [`Track`] per lane holding the maxima the per-case outputs need and the case's
+//! state. Out: a [`Track`] per lane holding the extremes the per-case outputs need and the case's
 //! status. Lanes whose case has ended are masked and stop changing; the loop ends when every lane
-//! has ended. The loop allocates nothing and does no IO; an [`Observer`] may look at each step
-//! (the single-case trace uses one; the batch path passes [`NoObserver`]).
+//! has ended. The loop allocates nothing and does no IO (its buffers are made before it starts);
+//! an [`Observer`] may look at each step (the single-case trace uses one; the batch path passes
+//! [`NoObserver`]).
 //!
-//! Stopping rule, checked at the start of every step on the state `y_n`:
-//! - *unstable*: some state entry is not finite;
-//! - *settled* (status ok): for `settle_steps` consecutive steps the draft gear was open and
-//!   opening (`Δx <= 0` and `Δv <= 0`) and every lading–support pair and every link moved with a
-//!   relative speed `|Δv| <= v0` (inside friction's stick band). Without springs this state is
-//!   absorbing: the struck car and its ladings then feel only internal, linearised friction, which
-//!   damps every relative speed; the window guards spring links against a momentary zero crossing;
-//! - *not settled*: `t_end` was reached first.
+//! Each step, on the state `y_n`:
+//! 1. *breaking*: an element that can break (a lashing with a breaking load) and carries its
+//!    breaking load in `y_n` breaks; it carries no force from then on, and the energy it held is
+//!    added to the work lost in breaks;
+//! 2. *stopping rule*:
+//!    - *unstable*: some state entry is not finite;
+//!    - *settled* (status ok): for `settle_steps` consecutive steps the draft gear was open and
+//!      opening (`Δx <= 0` and `Δv <= 0`), every element's two bodies moved with a relative speed
+//!      of at most [`REST_SPEED_M_S`] (a fixed speed, not the friction switching speed), and on
+//!      every lading the elastic force of its elements (springs, lashings, blocking) was at most
+//!      what its friction contact can hold, `μN` plus [`REST_FORCE_N`]. Then nothing would move
+//!      the ladings again: without elastic force the struck car and its ladings feel only internal
+//!      friction, which damps every relative speed; an elastic force that friction holds does not
+//!      slide the lading (an undamped spring without friction never settles);
+//!    - *not settled*: `t_end` was reached first;
+//! 3. one RK4 step.
 //!
-//! A settled case whose energy balance misses by more than `energy_tolerance × E₀` is unstable.
+//! A settled case whose energy balance misses by more than `energy_tolerance × E₀` is unstable
+//! (a case with no energy at all, `E₀ = 0`, balances exactly and is ok).
 
 use super::rk4::{finish_step, first_stage, Workspace};
+use crate::model::element::COEFFS;
+use crate::model::friction::capacity_n;
 use crate::model::system::{mechanical_energy, Coupler, Params, Topology, FIRST_LADING, STRUCK_CAR};
 use crate::model::Lane;
+
+/// Relative speed below which two bodies count as moving together (m/s).
+pub const REST_SPEED_M_S: f64 = 1e-3;
+/// Elastic force on a lading, beyond what its friction holds, that still counts as at rest (N).
+pub const REST_FORCE_N: f64 = 0.1;
 
 /// Status codes held in a lane while running (f64 so they live in the lane type).
 pub mod code {
@@ -36,11 +53,9 @@ pub struct Control<L> {
     pub step_s: L,
     /// Largest number of steps, `ceil(t_end / h)`.
     pub max_steps: L,
-    /// Relative speed below which a pair counts as at rest (m/s): the friction switching speed.
-    pub rest_speed_m_s: L,
     /// Consecutive steps the rest criterion must hold.
     pub settle_steps: L,
-    /// Allowed energy-balance residual as a fraction of the initial kinetic energy.
+    /// Allowed energy-balance residual as a fraction of the initial energy.
     pub energy_tolerance: L,
 }
 
@@ -55,6 +70,10 @@ pub struct Track<L> {
     pub rest_steps: L,
     /// `max |x_i − x_c|` per lading (m).
     pub max_slip_lading_m: Vec<L>,
+    /// `max (x_c − x_i)` per lading, starting at 0 (m): towards the impacted end.
+    pub max_towards_impact_m: Vec<L>,
+    /// `max (x_i − x_c)` per lading, starting at 0 (m): away from the impacted end.
+    pub max_away_from_impact_m: Vec<L>,
     /// `max |x_i − x_support|` per lading (m).
     pub max_slip_on_support_m: Vec<L>,
     /// `max Δx` of one gear (m).
@@ -63,24 +82,36 @@ pub struct Track<L> {
     pub peak_coupler_force_n: L,
     /// `max |ẍ|` per body (m/s²).
     pub peak_accel_m_s2: Vec<L>,
-    /// Kinetic energy at the start (J).
+    /// `max |f|` per element (N).
+    pub peak_element_force_n: Vec<L>,
+    /// 1 once element `e` has broken, else 0.
+    pub broken: Vec<L>,
+    /// Energy held by elements when they broke (J).
+    pub work_break_j: L,
+    /// Mechanical energy at the start: kinetic plus stored (J).
     pub initial_energy_j: L,
-    /// `E₀ − (E_kin + E_spring + W_gear + W_friction + W_damping)` at the end (J).
+    /// `E₀ − (E_kin + E_stored + W_gear + W_friction + W_damping + W_break)` at the end (J).
     pub energy_residual_j: L,
 }
 
 impl<L: Lane> Track<L> {
     pub fn new(topo: &Topology, p: &Params<L>, y0: &[L]) -> Self {
         let z = L::splat(0.0);
+        let per_lading = vec![z; topo.n_ladings()];
         Track {
             status: L::splat(code::RUNNING),
             steps: z,
             rest_steps: z,
-            max_slip_lading_m: vec![z; topo.n_ladings()],
-            max_slip_on_support_m: vec![z; topo.n_ladings()],
+            max_slip_lading_m: per_lading.clone(),
+            max_towards_impact_m: per_lading.clone(),
+            max_away_from_impact_m: per_lading.clone(),
+            max_slip_on_support_m: per_lading,
             max_gear_travel_m: z,
             peak_coupler_force_n: z,
             peak_accel_m_s2: vec![z; topo.n_bodies()],
+            peak_element_force_n: vec![z; topo.n_elements()],
+            broken: vec![z; topo.n_elements()],
+            work_break_j: z,
             initial_energy_j: mechanical_energy(topo, p, y0),
             energy_residual_j: z,
         }
@@ -89,7 +120,7 @@ impl<L: Lane> Track<L> {
 
 /// Looks at each step of a run (for traces); called with the state at the step's start.
 pub trait Observer<L> {
-    fn on_step(&mut self, step: usize, y: &[L], dydt: &[L], coupler: &Coupler<L>, contact_force_n: &[L]);
+    fn on_step(&mut self, step: usize, y: &[L], dydt: &[L], coupler: &Coupler<L>, element_force_n: &[L]);
 }
 
 /// An observer that does nothing.
@@ -100,11 +131,12 @@ impl<L> Observer<L> for NoObserver {
     fn on_step(&mut self, _: usize, _: &[L], _: &[L], _: &Coupler<L>, _: &[L]) {}
 }
 
-/// Runs every lane from `y` (initial state, advanced in place) until all have ended.
+/// Runs every lane from `y` (initial state, advanced in place) until all have ended. `p` holds
+/// the parameters at the start; elements that break are switched off in `p` as the case runs.
 #[inline(always)]
 pub fn run<L: Lane, O: Observer<L>>(
     topo: &Topology,
-    p: &Params<L>,
+    p: &mut Params<L>,
     ctl: &Control<L>,
     y: &mut [L],
     ws: &mut Workspace<L>,
@@ -114,14 +146,20 @@ pub fn run<L: Lane, O: Observer<L>>(
     let zero = L::splat(0.0);
     let one = L::splat(1.0);
     let running_code = L::splat(code::RUNNING + 0.5);
+    let rest_speed = L::splat(REST_SPEED_M_S);
+    let rest_force = L::splat(REST_FORCE_N);
+    let any_breakable = topo.elements.iter().any(|s| s.kind.can_break());
     let mut step = 0usize;
     loop {
         let running = track.status.le(running_code);
         if !L::any(running) {
             break;
         }
+        if any_breakable {
+            break_elements(topo, p, y, running, track);
+        }
         let c = first_stage(topo, p, y, ws);
-        observe_maxima(topo, y, &ws.k1, &c, running, track);
+        observe_extremes(topo, y, ws, &c, running, track);
 
         // Stopping rule on y_n.
         let mut sum = zero;
@@ -130,13 +168,17 @@ pub fn run<L: Lane, O: Observer<L>>(
         }
         let finite = sum.is_finite();
         let mut at_rest = L::and(c.travel_m.le(zero), c.closing_speed_m_s.le(zero));
-        for (j, &s) in topo.support.iter().enumerate() {
-            let dv = y[topo.v(s)] - y[topo.v(FIRST_LADING + j)];
-            at_rest = L::and(at_rest, dv.abs().le(ctl.rest_speed_m_s));
+        ws.body_scratch.fill(zero);
+        for (e, slot) in topo.elements.iter().enumerate() {
+            let dv = y[topo.v(slot.anchor)] - y[topo.v(slot.body)];
+            at_rest = L::and(at_rest, dv.abs().le(rest_speed));
+            let el = ws.element_elastic_n[e];
+            ws.body_scratch[slot.body] = ws.body_scratch[slot.body] + el;
+            ws.body_scratch[slot.anchor] = ws.body_scratch[slot.anchor] - el;
         }
-        for &(a, b) in &topo.links {
-            let dv = y[topo.v(a)] - y[topo.v(b)];
-            at_rest = L::and(at_rest, dv.abs().le(ctl.rest_speed_m_s));
+        for j in 0..topo.n_ladings() {
+            let held = capacity_n(&p.elements[j]) + rest_force;
+            at_rest = L::and(at_rest, ws.body_scratch[FIRST_LADING + j].abs().le(held));
         }
         track.rest_steps = L::select(at_rest, track.rest_steps + one, zero);
         let settled = ctl.settle_steps.le(track.rest_steps);
@@ -148,7 +190,7 @@ pub fn run<L: Lane, O: Observer<L>>(
         track.status = L::select(running, status, track.status);
         let active = track.status.le(running_code);
 
-        observer.on_step(step, y, &ws.k1, &c, &ws.contact_force_n);
+        observer.on_step(step, y, &ws.k1, &c, &ws.element_force_n);
         if !L::any(active) {
             break;
         }
@@ -157,19 +199,58 @@ pub fn run<L: Lane, O: Observer<L>>(
         step += 1;
     }
     let mut absorbed = mechanical_energy(topo, p, y);
-    absorbed = absorbed + y[topo.w_gear()] + y[topo.w_friction()] + y[topo.w_damping()];
+    absorbed = absorbed + y[topo.w_gear()] + y[topo.w_friction()] + y[topo.w_damping()] + track.work_break_j;
     track.energy_residual_j = track.initial_energy_j - absorbed;
-    let off_balance = (ctl.energy_tolerance * track.initial_energy_j).le(track.energy_residual_j.abs());
+    let off_balance = (ctl.energy_tolerance * track.initial_energy_j).lt_abs(track.energy_residual_j);
     let bad = L::or(off_balance, L::not(track.energy_residual_j.is_finite()));
     track.status = L::select(bad, L::splat(code::UNSTABLE), track.status);
 }
 
-/// Updates the running maxima with the state at a step's start and its `K1` derivatives.
+/// `limit < |v|`, written with the lane's `le`: `!(|v| <= limit)`, which is also true for NaN.
+trait LtAbs: Lane {
+    fn lt_abs(self, v: Self) -> Self::Mask;
+}
+impl<L: Lane> LtAbs for L {
+    #[inline(always)]
+    fn lt_abs(self, v: Self) -> Self::Mask {
+        L::not(v.abs().le(self))
+    }
+}
+
+/// Breaks, in the running lanes, every breakable element that carries its breaking load in `y`.
 #[inline(always)]
-fn observe_maxima<L: Lane>(
+fn break_elements<L: Lane>(topo: &Topology, p: &mut Params<L>, y: &[L], running: L::Mask, track: &mut Track<L>) {
+    for (e, slot) in topo.elements.iter().enumerate() {
+        if !slot.kind.can_break() {
+            continue;
+        }
+        let c = p.elements[e];
+        let dx = y[topo.x(slot.anchor)] - y[topo.x(slot.body)];
+        let dv = y[topo.v(slot.anchor)] - y[topo.v(slot.body)];
+        let force = slot.kind.eval(&c, dx, dv).force_n;
+        let breaks = L::and(running, slot.kind.breaks(&c, force));
+        if !L::any(breaks) {
+            continue;
+        }
+        track.peak_element_force_n[e] =
+            L::select(breaks, track.peak_element_force_n[e].max(force.abs()), track.peak_element_force_n[e]);
+        track.work_break_j = L::select(breaks, track.work_break_j + slot.kind.energy(&c, dx), track.work_break_j);
+        track.broken[e] = L::select(breaks, L::splat(1.0), track.broken[e]);
+        let b = slot.kind.broken(&c);
+        let mut out = c;
+        for i in 0..COEFFS {
+            out[i] = L::select(breaks, b[i], c[i]);
+        }
+        p.elements[e] = out;
+    }
+}
+
+/// Updates the running extremes with the state at a step's start and its `K1` evaluation.
+#[inline(always)]
+fn observe_extremes<L: Lane>(
     topo: &Topology,
     y: &[L],
-    dydt: &[L],
+    ws: &Workspace<L>,
     c: &Coupler<L>,
     running: L::Mask,
     track: &mut Track<L>,
@@ -177,13 +258,19 @@ fn observe_maxima<L: Lane>(
     let keep_max = |m: L, v: L| L::select(running, m.max(v), m);
     let xc = y[topo.x(STRUCK_CAR)];
     for (j, &s) in topo.support.iter().enumerate() {
-        let xi = y[topo.x(FIRST_LADING + j)];
-        track.max_slip_lading_m[j] = keep_max(track.max_slip_lading_m[j], (xi - xc).abs());
-        track.max_slip_on_support_m[j] = keep_max(track.max_slip_on_support_m[j], (xi - y[topo.x(s)]).abs());
+        let rel = y[topo.x(FIRST_LADING + j)] - xc;
+        track.max_slip_lading_m[j] = keep_max(track.max_slip_lading_m[j], rel.abs());
+        track.max_towards_impact_m[j] = keep_max(track.max_towards_impact_m[j], -rel);
+        track.max_away_from_impact_m[j] = keep_max(track.max_away_from_impact_m[j], rel);
+        let on_support = y[topo.x(FIRST_LADING + j)] - y[topo.x(s)];
+        track.max_slip_on_support_m[j] = keep_max(track.max_slip_on_support_m[j], on_support.abs());
     }
     track.max_gear_travel_m = keep_max(track.max_gear_travel_m, c.travel_m);
     track.peak_coupler_force_n = keep_max(track.peak_coupler_force_n, c.force_n.abs());
     for b in 0..topo.n_bodies() {
-        track.peak_accel_m_s2[b] = keep_max(track.peak_accel_m_s2[b], dydt[topo.v(b)].abs());
+        track.peak_accel_m_s2[b] = keep_max(track.peak_accel_m_s2[b], ws.k1[topo.v(b)].abs());
+    }
+    for (e, f) in ws.element_force_n.iter().enumerate() {
+        track.peak_element_force_n[e] = keep_max(track.peak_element_force_n[e], f.abs());
     }
 }

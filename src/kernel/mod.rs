@@ -1,8 +1,9 @@
 //! The integrator: fixed-step RK4 (seed eq. 4.5) advancing cases to rest.
 //!
-//! [`setup`] turns a study into what the loop reads; [`rk4`] is one step; [`case`] is the step
-//! loop with its stopping rule and trackers; [`outputs`] names what comes out. The kernel never
-//! does IO and never allocates inside its step loop.
+//! [`Setup`] is what the loop reads; [`rk4`] is one step; [`case`] is the step loop with its
+//! stopping rule and trackers; [`outputs`] names what comes out; [`batch`] runs many cases in
+//! lockstep on all cores. The kernel imports only the model, never does IO and never allocates
+//! inside its step loop.
 
 pub mod batch;
 pub mod case;
@@ -14,15 +15,16 @@ pub use batch::{evaluate, BatchOptions, Isa, Kernel, LANES};
 pub use case::{run, Control, NoObserver, Observer, Track};
 pub use outputs::{CaseOutputs, Status};
 pub use rk4::Workspace;
-pub use setup::{setup, Setup};
+pub use setup::Setup;
 
 /// Runs one case on the scalar path, with an observer; returns its outputs and final state.
 pub fn simulate_with<O: Observer<f64>>(s: &Setup, observer: &mut O) -> (CaseOutputs, Vec<f64>) {
     let mut y = s.y0.clone();
+    let mut p = s.params.clone();
     let mut ws = Workspace::new(&s.topology);
-    let mut track = Track::new(&s.topology, &s.params, &y);
-    run(&s.topology, &s.params, &s.control, &mut y, &mut ws, &mut track, observer);
-    (CaseOutputs::from_track(&s.topology, &track, &y, s.control.step_s), y)
+    let mut track = Track::new(&s.topology, &p, &y);
+    run(&s.topology, &mut p, &s.control, &mut y, &mut ws, &mut track, observer);
+    (CaseOutputs::from_track(s, &track, &y), y)
 }
 
 /// Runs one case on the scalar path.

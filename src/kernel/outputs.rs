@@ -1,15 +1,22 @@
 //! The per-case outputs and their column names, which every command and later file keeps.
 //!
-//! Columns: `slip_lading_<i>_m` (max |x_i − x_c|, lading i counted from 1 in study order),
-//! `slip_on_support_<i>_m` (max |x_i − x_support|), `final_slip_lading_<i>_m` and
+//! Columns, in this order: `slip_lading_<i>_m` (max |x_i − x_c|, lading i counted from 1 in study
+//! order), `slip_on_support_<i>_m` (max |x_i − x_support|), `final_slip_lading_<i>_m` and
 //! `final_slip_on_support_<i>_m` (signed, at the end; negative = the lading has moved towards the
 //! impacted end of the struck car, i.e. lags behind it), `max_gear_travel_m`,
 //! `peak_coupler_force_n`, `peak_accel_<body>_m_s2` (body = `striking_car`, `struck_car`,
-//! `lading_<i>`), `energy_residual_j`, `initial_energy_j`, `end_time_s`, `steps`, `status`.
+//! `lading_<i>`), `energy_residual_j`, `initial_energy_j`, `end_time_s`, `steps`; then the signed
+//! extremes `slip_towards_impact_lading_<i>_m` (max of x_c − x_i, >= 0) and
+//! `slip_away_from_impact_lading_<i>_m` (max of x_i − x_c, >= 0); the work terms `work_gear_j`,
+//! `work_friction_j`, `work_damping_j`, `work_lashing_break_j`; the 0/1 flags
+//! `loop_speed_extrapolated` (the impact speed lies outside the tested loops, whose nearest one
+//! was used) and `gear_solid` (a gear closed past its solid travel); and each element's outputs,
+//! `peak_force_<NAME>_n` and `broken_<NAME>`. `status` is kept apart as a [`Status`].
 
 use super::case::{code, Track};
+use super::Setup;
+use crate::model::element::Output;
 use crate::model::system::{Topology, FIRST_LADING, STRUCK_CAR};
-use crate::study::Study;
 
 /// How a case ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -23,12 +30,18 @@ pub enum Status {
 }
 
 impl Status {
+    pub const ALL: [Status; 3] = [Status::Ok, Status::Unstable, Status::NotSettled];
+
     pub fn as_str(self) -> &'static str {
         match self {
             Status::Ok => "ok",
             Status::Unstable => "unstable",
             Status::NotSettled => "not_settled",
         }
+    }
+    /// The status called `s` in an output file.
+    pub fn parse(s: &str) -> Option<Status> {
+        Status::ALL.into_iter().find(|x| x.as_str() == s)
     }
     fn from_code(c: f64) -> Status {
         if c == code::OK {
@@ -56,11 +69,33 @@ pub struct CaseOutputs {
     pub initial_energy_j: f64,
     pub end_time_s: f64,
     pub steps: u64,
+    pub slip_towards_impact_m: Vec<f64>,
+    pub slip_away_from_impact_m: Vec<f64>,
+    pub work_gear_j: f64,
+    pub work_friction_j: f64,
+    pub work_damping_j: f64,
+    pub work_lashing_break_j: f64,
+    pub loop_speed_extrapolated: bool,
+    pub gear_solid: bool,
+    /// `max |f|` of each element (N), in topology order.
+    pub element_peak_force_n: Vec<f64>,
+    /// Whether each element broke.
+    pub element_broken: Vec<bool>,
+}
+
+/// Name of body `b` in column names: `striking_car`, `struck_car`, `lading_1`, …
+pub fn body_column_name(b: usize) -> String {
+    match b {
+        0 => "striking_car".into(),
+        1 => "struck_car".into(),
+        _ => format!("lading_{}", b - 1),
+    }
 }
 
 impl CaseOutputs {
     /// Collects one lane's outputs from its track and final state.
-    pub fn from_track(topo: &Topology, track: &Track<f64>, y: &[f64], step_s: f64) -> Self {
+    pub fn from_track(s: &Setup, track: &Track<f64>, y: &[f64]) -> Self {
+        let topo = &s.topology;
         let xc = y[topo.x(STRUCK_CAR)];
         let final_slip_lading_m = (0..topo.n_ladings()).map(|j| y[topo.x(FIRST_LADING + j)] - xc).collect();
         let final_slip_on_support_m =
@@ -76,32 +111,113 @@ impl CaseOutputs {
             peak_accel_m_s2: track.peak_accel_m_s2.clone(),
             energy_residual_j: track.energy_residual_j,
             initial_energy_j: track.initial_energy_j,
-            end_time_s: track.steps * step_s,
+            end_time_s: track.steps * s.control.step_s,
             steps: track.steps as u64,
+            slip_towards_impact_m: track.max_towards_impact_m.clone(),
+            slip_away_from_impact_m: track.max_away_from_impact_m.clone(),
+            work_gear_j: y[topo.w_gear()],
+            work_friction_j: y[topo.w_friction()],
+            work_damping_j: y[topo.w_damping()],
+            work_lashing_break_j: track.work_break_j,
+            loop_speed_extrapolated: s.loop_speed_extrapolated,
+            gear_solid: track.max_gear_travel_m > s.params.gear.solid_travel_m,
+            element_peak_force_n: track.peak_element_force_n.clone(),
+            element_broken: track.broken.iter().map(|&b| b > 0.5).collect(),
         }
     }
 
+    /// Outputs of a case of `topo` that never ran (all zero): gives the column names.
+    pub fn zero(topo: &Topology) -> Self {
+        let (n, ne) = (topo.n_ladings(), topo.n_elements());
+        CaseOutputs {
+            status: Status::Ok,
+            slip_lading_m: vec![0.0; n],
+            slip_on_support_m: vec![0.0; n],
+            final_slip_lading_m: vec![0.0; n],
+            final_slip_on_support_m: vec![0.0; n],
+            max_gear_travel_m: 0.0,
+            peak_coupler_force_n: 0.0,
+            peak_accel_m_s2: vec![0.0; topo.n_bodies()],
+            energy_residual_j: 0.0,
+            initial_energy_j: 0.0,
+            end_time_s: 0.0,
+            steps: 0,
+            slip_towards_impact_m: vec![0.0; n],
+            slip_away_from_impact_m: vec![0.0; n],
+            work_gear_j: 0.0,
+            work_friction_j: 0.0,
+            work_damping_j: 0.0,
+            work_lashing_break_j: 0.0,
+            loop_speed_extrapolated: false,
+            gear_solid: false,
+            element_peak_force_n: vec![0.0; ne],
+            element_broken: vec![false; ne],
+        }
+    }
+
+    /// The numeric column names of a case of `topo`, in the documented order.
+    pub fn column_names(topo: &Topology) -> Vec<String> {
+        let mut names = Vec::new();
+        CaseOutputs::zero(topo).visit(topo, &mut |n, _| names.push(n));
+        names
+    }
+
     /// Numeric outputs as `(column name, value)`, in the documented order (`status` excluded).
-    pub fn numeric_columns(&self) -> Vec<(String, f64)> {
+    pub fn numeric_columns(&self, topo: &Topology) -> Vec<(String, f64)> {
         let mut c = Vec::new();
-        let per_lading = |c: &mut Vec<(String, f64)>, stem: &str, v: &[f64]| {
+        self.visit(topo, &mut |n, v| c.push((n, v)));
+        c
+    }
+
+    /// The numeric values alone, in the order of [`CaseOutputs::column_names`].
+    pub fn values(&self, topo: &Topology) -> Vec<f64> {
+        let mut c = Vec::new();
+        self.visit(topo, &mut |_, v| c.push(v));
+        c
+    }
+
+    fn visit(&self, topo: &Topology, f: &mut dyn FnMut(String, f64)) {
+        let per_lading = |f: &mut dyn FnMut(String, f64), stem: &str, v: &[f64]| {
             for (j, x) in v.iter().enumerate() {
-                c.push((format!("{stem}_{}_m", j + 1), *x));
+                f(format!("{stem}_{}_m", j + 1), *x);
             }
         };
-        per_lading(&mut c, "slip_lading", &self.slip_lading_m);
-        per_lading(&mut c, "slip_on_support", &self.slip_on_support_m);
-        per_lading(&mut c, "final_slip_lading", &self.final_slip_lading_m);
-        per_lading(&mut c, "final_slip_on_support", &self.final_slip_on_support_m);
-        c.push(("max_gear_travel_m".into(), self.max_gear_travel_m));
-        c.push(("peak_coupler_force_n".into(), self.peak_coupler_force_n));
+        per_lading(f, "slip_lading", &self.slip_lading_m);
+        per_lading(f, "slip_on_support", &self.slip_on_support_m);
+        per_lading(f, "final_slip_lading", &self.final_slip_lading_m);
+        per_lading(f, "final_slip_on_support", &self.final_slip_on_support_m);
+        f("max_gear_travel_m".into(), self.max_gear_travel_m);
+        f("peak_coupler_force_n".into(), self.peak_coupler_force_n);
         for (b, a) in self.peak_accel_m_s2.iter().enumerate() {
-            c.push((format!("peak_accel_{}_m_s2", Study::body_column_name(b)), *a));
+            f(format!("peak_accel_{}_m_s2", body_column_name(b)), *a);
         }
-        c.push(("energy_residual_j".into(), self.energy_residual_j));
-        c.push(("initial_energy_j".into(), self.initial_energy_j));
-        c.push(("end_time_s".into(), self.end_time_s));
-        c.push(("steps".into(), self.steps as f64));
-        c
+        f("energy_residual_j".into(), self.energy_residual_j);
+        f("initial_energy_j".into(), self.initial_energy_j);
+        f("end_time_s".into(), self.end_time_s);
+        f("steps".into(), self.steps as f64);
+        per_lading(f, "slip_towards_impact_lading", &self.slip_towards_impact_m);
+        per_lading(f, "slip_away_from_impact_lading", &self.slip_away_from_impact_m);
+        f("work_gear_j".into(), self.work_gear_j);
+        f("work_friction_j".into(), self.work_friction_j);
+        f("work_damping_j".into(), self.work_damping_j);
+        f("work_lashing_break_j".into(), self.work_lashing_break_j);
+        f("loop_speed_extrapolated".into(), flag(self.loop_speed_extrapolated));
+        f("gear_solid".into(), flag(self.gear_solid));
+        for (e, slot) in topo.elements.iter().enumerate() {
+            for out in slot.outputs {
+                match out {
+                    Output::PeakForce => f(format!("peak_force_{}_n", slot.name), self.element_peak_force_n[e]),
+                    Output::Broken => f(format!("broken_{}", slot.name), flag(self.element_broken[e])),
+                }
+            }
+        }
+    }
+}
+
+fn flag(b: bool) -> f64 {
+    if b {
+        1.0
+    } else {
+        0.0
     }
 }

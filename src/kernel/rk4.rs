@@ -16,10 +16,16 @@ pub struct Workspace<L> {
     pub k3: Vec<L>,
     pub k4: Vec<L>,
     pub stage: Vec<L>,
-    /// Contact forces of the `K1` evaluation, one per lading (N).
-    pub contact_force_n: Vec<L>,
-    /// Scratch contact forces of the later stages.
+    /// Element forces of the `K1` evaluation, one per element (N).
+    pub element_force_n: Vec<L>,
+    /// The elastic part of each element force of the `K1` evaluation (N).
+    pub element_elastic_n: Vec<L>,
+    /// Scratch element forces of the later stages.
     pub scratch_force_n: Vec<L>,
+    /// Scratch elastic forces of the later stages.
+    pub scratch_elastic_n: Vec<L>,
+    /// One value per body, for the rest test's net elastic force.
+    pub body_scratch: Vec<L>,
 }
 
 impl<L: Lane> Workspace<L> {
@@ -32,8 +38,11 @@ impl<L: Lane> Workspace<L> {
             k3: vec![z; n],
             k4: vec![z; n],
             stage: vec![z; n],
-            contact_force_n: vec![z; topo.n_ladings()],
-            scratch_force_n: vec![z; topo.n_ladings()],
+            element_force_n: vec![z; topo.n_elements()],
+            element_elastic_n: vec![z; topo.n_elements()],
+            scratch_force_n: vec![z; topo.n_elements()],
+            scratch_elastic_n: vec![z; topo.n_elements()],
+            body_scratch: vec![z; topo.n_bodies()],
         }
     }
 }
@@ -46,10 +55,10 @@ fn axpy<L: Lane>(out: &mut [L], y: &[L], a: L, k: &[L]) {
     }
 }
 
-/// Evaluates `K1 = f(y)` into `ws.k1` (and the contact forces into `ws.contact_force_n`).
+/// Evaluates `K1 = f(y)` into `ws.k1` (and the element forces into `ws.element_force_n`).
 #[inline(always)]
 pub fn first_stage<L: Lane>(topo: &Topology, p: &Params<L>, y: &[L], ws: &mut Workspace<L>) -> Coupler<L> {
-    derivatives(topo, p, y, &mut ws.k1, &mut ws.contact_force_n)
+    derivatives(topo, p, y, &mut ws.k1, &mut ws.element_force_n, &mut ws.element_elastic_n)
 }
 
 /// Completes the RK4 step whose `K1` is already in `ws.k1`:
@@ -66,11 +75,11 @@ pub fn finish_step<L: Lane>(
     let half_h = h_s * L::splat(0.5);
     let sixth_h = h_s / L::splat(6.0);
     axpy(&mut ws.stage, y, half_h, &ws.k1);
-    derivatives(topo, p, &ws.stage, &mut ws.k2, &mut ws.scratch_force_n);
+    derivatives(topo, p, &ws.stage, &mut ws.k2, &mut ws.scratch_force_n, &mut ws.scratch_elastic_n);
     axpy(&mut ws.stage, y, half_h, &ws.k2);
-    derivatives(topo, p, &ws.stage, &mut ws.k3, &mut ws.scratch_force_n);
+    derivatives(topo, p, &ws.stage, &mut ws.k3, &mut ws.scratch_force_n, &mut ws.scratch_elastic_n);
     axpy(&mut ws.stage, y, h_s, &ws.k3);
-    derivatives(topo, p, &ws.stage, &mut ws.k4, &mut ws.scratch_force_n);
+    derivatives(topo, p, &ws.stage, &mut ws.k4, &mut ws.scratch_force_n, &mut ws.scratch_elastic_n);
     let two = L::splat(2.0);
     for (i, yi) in y.iter_mut().enumerate() {
         let incr = ws.k1[i] + two * ws.k2[i] + two * ws.k3[i] + ws.k4[i];

@@ -1,16 +1,31 @@
 //! The physics: forces and the equations of motion, pure functions generic over [`Lane`].
 //!
-//! Nothing here does IO, allocates in an evaluation, or knows about the integrator. The governing
-//! equations are in [`system`] (seed eqs. 3.1–3.4, 4.1–4.3), the draft-gear law in [`gear`]
-//! (eq. 3.2), friction and spring-dampers in [`contact`] (eq. 4.4).
+//! Nothing here does IO, allocates in an evaluation, or knows about the integrator or the study
+//! files. The governing equations are in [`system`] (seed eqs. 3.1–3.4, 4.1–4.3), the draft-gear
+//! law in [`gear`] (eq. 3.2). Every element between bodies is one file behind the
+//! [`element::Element`] trait, with its parameters ([`param::ParamSpec`]), force, energy, power
+//! and outputs: friction contacts (eq. 4.4), spring-damper links (eqs. 3.3–3.4), direct lashings,
+//! blocking and top-over lashings.
 
-pub mod contact;
+pub mod element;
 pub mod gear;
 pub mod lane;
+pub mod param;
 #[cfg(target_arch = "x86_64")]
-pub mod simd_x86;
+pub(crate) mod simd_x86;
 pub mod system;
 pub mod wide;
+
+use element::elements;
+
+// The registered element kinds: `Variant => file::Type`. A new kind is one more line here.
+elements! {
+    Friction => friction::Friction,
+    SpringDamper => spring_damper::SpringDamper,
+    DirectLashing => direct_lashing::DirectLashing,
+    Blocking => blocking::Blocking,
+    TopOverLashing => top_over_lashing::TopOverLashing,
+}
 
 pub use lane::Lane;
 pub use wide::{Wide, WideMask};

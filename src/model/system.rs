@@ -2,23 +2,22 @@
 //! first-order system of eqs. 4.6–4.7.
 //!
 //! In: the state `y` of one case (or one case per lane) and its parameters. Out: `dy/dt`, the
-//! coupler force and the contact forces. Bodies are numbered striking car = 0, struck car = 1,
+//! coupler force and each element's force. Bodies are numbered striking car = 0, struck car = 1,
 //! ladings = 2, 3, … in study-file order. The state vector is
 //! `[x_0 … x_{n−1}, v_0 … v_{n−1}, W_gear, W_friction, W_damping]`, the last three being the work
 //! absorbed by the draft gears, dissipated by friction and by dampers, integrated alongside the
 //! motion so that the energy balance closes to RK4 accuracy.
 //!
 //! Forces (positive along +x, the striking car's direction of travel):
-//! - coupler: `m_L ẍ_L = −F_c`, `m_c ẍ_c = F_c − Σ f_contact` (eqs. 3.1, 3.3, 4.1) with
+//! - coupler: `m_L ẍ_L = −F_c`, `m_c ẍ_c = F_c − Σ f` (eqs. 3.1, 3.3, 4.1) with
 //!   `F_c = F(Δx, Δv)`, `Δx = (x_L − x_c)/2` (eq. 4.2), `Δv = ẋ_L − ẋ_c` (eq. 4.3);
-//! - each lading `i` on its support `s`: `f = μ_i N_i sat((ẋ_s − ẋ_i)/v0) + k_i (x_s − x_i)
-//!   + c_i (ẋ_s − ẋ_i)` on the lading, `−f` on the support (eqs. 3.4, 4.1, 4.4);
-//! - each link between bodies `a` and `b`: `k (x_a − x_b) + c (ẋ_a − ẋ_b)` on `b`, the opposite on
-//!   `a` (the neighbour terms of eq. 3.4).
+//! - each element between an anchor `a` and a body `b` (a lading's friction contact with its
+//!   support, a link, a lashing, a blocking): its force `f(x_a − x_b, ẋ_a − ẋ_b)` on `b` and `−f`
+//!   on `a` (eqs. 3.4, 4.1, 4.4; the laws are in the element files).
 //!
 //! Pure: no IO, no allocation.
 
-use super::contact::{friction_force, spring_damper_force};
+use super::element::{Coeffs, Slot};
 use super::gear::{gear_force, GearLaw};
 use super::lane::Lane;
 
@@ -30,12 +29,13 @@ pub const STRUCK_CAR: usize = 1;
 pub const FIRST_LADING: usize = 2;
 
 /// The shape of the system, shared by every case of a batch.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Topology {
     /// For lading `j` (0-based), the body index it stands on (`STRUCK_CAR` or a lading's).
     pub support: Vec<usize>,
-    /// Spring-damper links `(a, b)` between body indices.
-    pub links: Vec<(usize, usize)>,
+    /// The elements. The first `support.len()` are the ladings' friction contacts, lading `j`'s
+    /// being element `j` (anchor: its support, body: the lading); links and securement follow.
+    pub elements: Vec<Slot>,
 }
 
 impl Topology {
@@ -44,6 +44,9 @@ impl Topology {
     }
     pub fn n_bodies(&self) -> usize {
         FIRST_LADING + self.support.len()
+    }
+    pub fn n_elements(&self) -> usize {
+        self.elements.len()
     }
     /// Length of the state vector.
     pub fn state_len(&self) -> usize {
@@ -78,18 +81,8 @@ pub struct Params<L> {
     pub mass_kg: Vec<L>,
     /// `1 / mass` of each body (1/kg).
     pub inv_mass_per_kg: Vec<L>,
-    /// Friction capacity `μN` of each lading's contact with its support (N).
-    pub friction_capacity_n: Vec<L>,
-    /// Spring stiffness of each lading's contact with its support (N/m).
-    pub contact_k_n_per_m: Vec<L>,
-    /// Damping of each lading's contact with its support (N s/m).
-    pub contact_c_n_s_per_m: Vec<L>,
-    /// Stiffness of each link (N/m).
-    pub link_k_n_per_m: Vec<L>,
-    /// Damping of each link (N s/m).
-    pub link_c_n_s_per_m: Vec<L>,
-    /// `1 / v0`, the friction switching speed's reciprocal (s/m).
-    pub inv_v0_s_per_m: L,
+    /// Each element's coefficients, in [`Topology::elements`] order.
+    pub elements: Vec<Coeffs<L>>,
     /// The draft-gear law at this case's loop speed.
     pub gear: GearLaw<L>,
 }
@@ -105,15 +98,16 @@ pub struct Coupler<L> {
     pub force_n: L,
 }
 
-/// Writes `dy/dt` for state `y`; `contact_force_n[j]` receives the force on lading `j` from its
-/// support. Returns the coupler quantities.
+/// Writes `dy/dt` for state `y`; `element_force_n[e]` and `element_elastic_n[e]` receive element
+/// `e`'s force on its body and the elastic part of it. Returns the coupler quantities.
 #[inline(always)]
 pub fn derivatives<L: Lane>(
     topo: &Topology,
     p: &Params<L>,
     y: &[L],
     dy: &mut [L],
-    contact_force_n: &mut [L],
+    element_force_n: &mut [L],
+    element_elastic_n: &mut [L],
 ) -> Coupler<L> {
     let nb = topo.n_bodies();
     let zero = L::splat(0.0);
@@ -133,26 +127,15 @@ pub fn derivatives<L: Lane>(
 
     let mut friction_power = zero;
     let mut damping_power = zero;
-    for (j, &s) in topo.support.iter().enumerate() {
-        let b = FIRST_LADING + j;
-        let dv = vel[s] - vel[b];
-        let dx = pos[s] - pos[b];
-        let ff = friction_force(p.friction_capacity_n[j], p.inv_v0_s_per_m, dv);
-        let c = p.contact_c_n_s_per_m[j];
-        let f = ff + spring_damper_force(p.contact_k_n_per_m[j], c, dx, dv);
-        force[b] = force[b] + f;
-        force[s] = force[s] - f;
-        friction_power = friction_power + ff * dv;
-        damping_power = damping_power + c * dv * dv;
-        contact_force_n[j] = f;
-    }
-    for (l, &(a, b)) in topo.links.iter().enumerate() {
-        let dv = vel[a] - vel[b];
-        let c = p.link_c_n_s_per_m[l];
-        let f = spring_damper_force(p.link_k_n_per_m[l], c, pos[a] - pos[b], dv);
-        force[b] = force[b] + f;
-        force[a] = force[a] - f;
-        damping_power = damping_power + c * dv * dv;
+    for (e, slot) in topo.elements.iter().enumerate() {
+        let (a, b) = (slot.anchor, slot.body);
+        let ev = slot.kind.eval(&p.elements[e], pos[a] - pos[b], vel[a] - vel[b]);
+        force[b] = force[b] + ev.force_n;
+        force[a] = force[a] - ev.force_n;
+        friction_power = friction_power + ev.friction_w;
+        damping_power = damping_power + ev.damping_w;
+        element_force_n[e] = ev.force_n;
+        element_elastic_n[e] = ev.elastic_n;
     }
     for (f, &inv_m) in force.iter_mut().zip(&p.inv_mass_per_kg) {
         *f = *f * inv_m;
@@ -163,7 +146,7 @@ pub fn derivatives<L: Lane>(
     Coupler { travel_m, closing_speed_m_s, force_n: fc }
 }
 
-/// Kinetic energy plus the energy stored in springs (J).
+/// Kinetic energy plus the energy stored in the elements (J).
 #[inline(always)]
 pub fn mechanical_energy<L: Lane>(topo: &Topology, p: &Params<L>, y: &[L]) -> L {
     let half = L::splat(0.5);
@@ -172,13 +155,8 @@ pub fn mechanical_energy<L: Lane>(topo: &Topology, p: &Params<L>, y: &[L]) -> L 
         let v = y[topo.v(b)];
         e = e + half * p.mass_kg[b] * v * v;
     }
-    for (j, &s) in topo.support.iter().enumerate() {
-        let dx = y[topo.x(s)] - y[topo.x(FIRST_LADING + j)];
-        e = e + half * p.contact_k_n_per_m[j] * dx * dx;
-    }
-    for (l, &(a, b)) in topo.links.iter().enumerate() {
-        let dx = y[topo.x(a)] - y[topo.x(b)];
-        e = e + half * p.link_k_n_per_m[l] * dx * dx;
+    for (k, slot) in topo.elements.iter().enumerate() {
+        e = e + slot.kind.energy(&p.elements[k], y[topo.x(slot.anchor)] - y[topo.x(slot.body)]);
     }
     e
 }

@@ -16,13 +16,20 @@
 //! `Q_k` is the input's quantile function ([`Dist::quantile`]).
 
 use super::dist::Dist;
-use crate::error::InputError;
-use crate::study::Study;
 use faer::{Mat, Side};
 use rand::{Rng, RngExt, SeedableRng};
 use rand_chacha::ChaCha20Rng;
 use rand_distr::StandardNormal;
 use statrs::distribution::{ContinuousCDF, Normal};
+
+/// Why a design cannot be made.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum DesignError {
+    #[error("sampling.correlation cannot be combined with method = \"latin_hypercube\" here; use random sampling for correlated inputs")]
+    LatinWithCorrelation,
+    #[error("sampling.correlation: the rank correlations are inconsistent (the correlation matrix is not positive definite)")]
+    NotPositiveDefinite,
+}
 
 /// A design: how to draw the random inputs of case `i`.
 #[derive(Debug, Clone)]
@@ -43,19 +50,22 @@ fn uniform_open(rng: &mut ChaCha20Rng) -> f64 {
 }
 
 impl Design {
-    /// The design of `study`'s random inputs for `n` cases with `seed`.
-    pub fn new(study: &Study, seed: u64, n: usize) -> Result<Design, InputError> {
-        let names: Vec<String> = study.random.iter().map(|r| r.name.clone()).collect();
-        let dists: Vec<Dist> = study.random.iter().map(|r| r.dist.clone()).collect();
+    /// The design of inputs `names` drawn from `dists` for `n` cases with `seed`: Latin
+    /// hypercube if `latin_hypercube`, else random, with Spearman rank correlations
+    /// `correlations` `(i, j, ρ_s)` between inputs `i` and `j` through a Gaussian copula.
+    pub fn new(
+        names: Vec<String>,
+        dists: Vec<Dist>,
+        latin_hypercube: bool,
+        correlations: &[(usize, usize, f64)],
+        seed: u64,
+        n: usize,
+    ) -> Result<Design, DesignError> {
         let d = names.len();
-        let s = &study.sampling;
-        if s.latin_hypercube && !s.correlations.is_empty() {
-            return Err(InputError::BadTable {
-                file: study.file.clone(),
-                reason: "sampling.correlation cannot be combined with method = \"latin_hypercube\" here; use random sampling for correlated inputs".into(),
-            });
+        if latin_hypercube && !correlations.is_empty() {
+            return Err(DesignError::LatinWithCorrelation);
         }
-        let lhs = s.latin_hypercube.then(|| {
+        let lhs = latin_hypercube.then(|| {
             (0..d)
                 .map(|k| {
                     let mut rng = ChaCha20Rng::seed_from_u64(seed);
@@ -69,19 +79,16 @@ impl Design {
                 })
                 .collect()
         });
-        let chol = if s.correlations.is_empty() {
+        let chol = if correlations.is_empty() {
             None
         } else {
             let mut r = Mat::<f64>::identity(d, d);
-            for &(i, j, rho_s) in &s.correlations {
+            for &(i, j, rho_s) in correlations {
                 let rho = 2.0 * (std::f64::consts::PI * rho_s / 6.0).sin();
                 r[(i, j)] = rho;
                 r[(j, i)] = rho;
             }
-            let llt = r.llt(Side::Lower).map_err(|_| InputError::BadTable {
-                file: study.file.clone(),
-                reason: "sampling.correlation: the rank correlations are inconsistent (the correlation matrix is not positive definite)".into(),
-            })?;
+            let llt = r.llt(Side::Lower).map_err(|_| DesignError::NotPositiveDefinite)?;
             let l = llt.L();
             Some((0..d).map(|i| (0..d).map(|j| if j <= i { l[(i, j)] } else { 0.0 }).collect()).collect())
         };

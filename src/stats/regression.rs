@@ -2,7 +2,7 @@
 //! fit: least squares (faer, column-pivoted QR) of the standardized output on the standardized
 //! inputs. For a linear model with independent inputs `SRC_i² = S1_i`, and `Σ SRC² = R² = 1`.
 
-use crate::fit::nnls::lstsq;
+use crate::linalg::lstsq;
 
 /// `(coefficients, R²)` of `y` on the columns `x`, everything standardized; `None` when `y` or an
 /// input does not vary.

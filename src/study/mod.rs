@@ -6,15 +6,23 @@
 //! its dotted path in the file (`striking_car.speed_kmh`, `lading.upper.mu`). Every error names
 //! the file (or `--set`), the key and the value; see [`crate::error::InputError`].
 
+pub mod cases;
 pub mod curves;
+mod elements;
 pub mod params;
 mod parse;
 pub mod random;
 mod reader;
+pub mod setup;
 
-pub use curves::{GearLoop, GearLoops};
+pub use crate::fit::{GearLoop, GearLoops};
+pub use cases::CaseTable;
 pub use params::{Param, ParamId};
 pub use parse::{apply_override, load_study, parse_study};
+pub use setup::{gear_fit, setup, topology};
+
+use crate::model::element::Attach;
+use crate::model::Kind;
 
 /// A car: the striking car or the struck car.
 #[derive(Debug, Clone, PartialEq)]
@@ -24,29 +32,45 @@ pub struct Car {
     pub speed_m_s: f64,
 }
 
-/// A lading standing on the struck car or on another lading.
+/// A lading standing on the struck car or on another lading. Its contact with the support is
+/// the friction element of the same index in [`Study::elements`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Lading {
     pub name: String,
     pub mass_kg: f64,
     /// Body index of the support (1 = struck car, 2 + j = lading j).
     pub support: usize,
-    /// Friction coefficient of the contact with the support.
-    pub mu: f64,
-    /// Spring stiffness of the contact with the support (N/m).
-    pub k_n_per_m: f64,
-    /// Damping of the contact with the support (N s/m).
-    pub c_n_s_per_m: f64,
 }
 
-/// A spring-damper between two bodies (strap, blocking, cushion), seed eq. 3.4.
+/// An element of the model as a study places it: its kind, the bodies it joins, and its parameter
+/// values in file units (in the order of the kind's parameter table).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Link {
+pub struct ElementInput {
+    pub kind: Kind,
+    /// Dotted prefix of its keys: `lading.lower` (a contact), `link.strap`, `securement.front`.
+    pub prefix: String,
+    /// Its name in output columns (the last part of the prefix).
     pub name: String,
-    pub a: usize,
-    pub b: usize,
-    pub k_n_per_m: f64,
-    pub c_n_s_per_m: f64,
+    /// Body index of the anchor (a contact's support, a link's first body).
+    pub anchor: usize,
+    /// Body index of the body it acts on (a lading, or a link's second body).
+    pub body: usize,
+    /// +1: restrains motion towards the impact; −1: away from it (directed elements only).
+    pub sign: f64,
+    /// Values in file units; `None` for an optional parameter that is absent.
+    pub values: Vec<Option<f64>>,
+}
+
+impl ElementInput {
+    /// The value of parameter `key` in file units, if the element has it.
+    pub fn value_of(&self, key: &str) -> Option<f64> {
+        self.kind.params().iter().position(|p| p.key == key).and_then(|i| self.values[i])
+    }
+
+    /// Values in SI, an absent optional one as `+∞`.
+    pub fn si_values(&self) -> Vec<f64> {
+        self.kind.params().iter().zip(&self.values).map(|(p, v)| v.map_or(f64::INFINITY, |v| v * p.to_si)).collect()
+    }
 }
 
 /// The draft gears (two equal ones in series).
@@ -94,7 +118,9 @@ pub struct Study {
     pub striking_car: Car,
     pub struck_car: Car,
     pub ladings: Vec<Lading>,
-    pub links: Vec<Link>,
+    /// Every element: the ladings' contacts (lading `j`'s is element `j`), then the links, then
+    /// the securement, in file order.
+    pub elements: Vec<ElementInput>,
     pub draft_gear: DraftGear,
     pub solver: Solver,
     /// Parameters given as distributions, in file order (their nominal value is the mean).
@@ -106,15 +132,6 @@ pub struct Study {
 }
 
 impl Study {
-    /// Name of body `b` as used in column names (`striking_car`, `struck_car`, `lading_1`, …).
-    pub fn body_column_name(b: usize) -> String {
-        match b {
-            0 => "striking_car".into(),
-            1 => "struck_car".into(),
-            _ => format!("lading_{}", b - 1),
-        }
-    }
-
     /// Name of body `b` as written in the study file.
     pub fn body_name(&self, b: usize) -> &str {
         match b {
@@ -124,18 +141,25 @@ impl Study {
         }
     }
 
-    /// Weight borne by each lading's contact with its support: its own and everything on it (N).
+    /// The normal force on each lading's friction contact (N): the weight of the lading and of
+    /// everything stacked on it, plus the clamping force of the top-over lashings over it or over
+    /// anything stacked on it.
     pub fn normal_force_n(&self) -> Vec<f64> {
-        let n = self.ladings.len();
-        let mut carried: Vec<f64> = self.ladings.iter().map(|l| l.mass_kg).collect();
-        // Supports form a tree rooted at the struck car (validated); pass masses down it.
-        for j in 0..n {
+        let mut mass_kg: Vec<f64> = self.ladings.iter().map(|l| l.mass_kg).collect();
+        let mut clamp_n = vec![0.0; self.ladings.len()];
+        for e in self.elements.iter().filter(|e| e.kind.attach() == Attach::Lading) {
+            clamp_n[e.body - 2] += e.kind.clamping_force_n(&e.si_values());
+        }
+        let own = (mass_kg.clone(), clamp_n.clone());
+        // Supports form a tree rooted at the struck car (validated); pass the loads down it.
+        for j in 0..self.ladings.len() {
             let mut s = self.ladings[j].support;
             while s >= 2 {
-                carried[s - 2] += self.ladings[j].mass_kg;
+                mass_kg[s - 2] += own.0[j];
+                clamp_n[s - 2] += own.1[j];
                 s = self.ladings[s - 2].support;
             }
         }
-        carried.iter().map(|m| m * self.solver.gravity_m_s2).collect()
+        mass_kg.iter().zip(&clamp_n).map(|(m, c)| m * self.solver.gravity_m_s2 + c).collect()
     }
 }

@@ -2,10 +2,13 @@
 //! and setting one on a validated [`Study`] with the same checks the file gets.
 //!
 //! Values are in the file's units (`mass_t` in tonnes, `speed_kmh` in km/h, …); the study holds
-//! SI. This is what `railimpact params` lists and what the columns of an `eval` case table name.
+//! SI for its cars, gear and solver, and file units for its elements (each element's parameter
+//! table, in its model file, gives the unit, the range and the factor to SI). This is what
+//! `railimpact params` lists and what the columns of an `eval` case table name.
 
 use super::curves::KMH;
 use super::Study;
+use crate::model::param::Range;
 
 /// Which field a parameter name refers to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -15,11 +18,11 @@ pub enum ParamId {
     StruckMass,
     StruckSpeed,
     LadingMass(usize),
-    LadingMu(usize),
-    LadingK(usize),
-    LadingC(usize),
-    LinkK(usize),
-    LinkC(usize),
+    /// Parameter `param` (index into its kind's table) of element `element`.
+    Element {
+        element: usize,
+        param: usize,
+    },
     LoopSpeed,
     SolidTravel,
     SolidStiffness,
@@ -42,38 +45,18 @@ pub struct Param {
     pub value: f64,
 }
 
-/// The values parameter `id` may take: `[lo, hi]`, `lo` excluded when `lo_open`.
-pub fn range(id: ParamId) -> crate::sampling::dist::Support {
-    use crate::sampling::dist::Support;
-    use ParamId::*;
-    let inf = f64::INFINITY;
-    match id {
-        StrikingMass | StruckMass | LadingMass(_) => Support { lo: 0.0, lo_open: true, hi: inf },
-        StrikingSpeed | LadingMu(_) | LadingK(_) | LadingC(_) | LinkK(_) | LinkC(_) | SettleTime => {
-            Support { lo: 0.0, lo_open: false, hi: inf }
-        }
-        StruckSpeed => Support { lo: -inf, lo_open: false, hi: inf },
-        _ => Support { lo: 0.0, lo_open: true, hi: inf },
-    }
-}
-
-/// The valid range of a parameter, as the reason a value fails.
-fn check(id: ParamId, v: f64) -> Option<&'static str> {
-    use ParamId::*;
-    if !v.is_finite() {
-        return Some("must be a finite number");
-    }
-    match id {
-        StrikingMass | StruckMass | LadingMass(_) => (v <= 0.0).then_some("must be > 0"),
-        StrikingSpeed | LadingMu(_) | LadingK(_) | LadingC(_) | LinkK(_) | LinkC(_) | SettleTime => {
-            (v < 0.0).then_some("must be >= 0")
-        }
-        StruckSpeed => None,
-        _ => (v <= 0.0).then_some("must be > 0"),
-    }
-}
-
 impl Study {
+    /// The values parameter `id` may take.
+    pub fn range(&self, id: ParamId) -> Range {
+        use ParamId::*;
+        match id {
+            StrikingSpeed | SettleTime => Range::NON_NEGATIVE,
+            StruckSpeed => Range::ANY,
+            Element { element, param } => self.elements[element].kind.params()[param].range,
+            _ => Range::POSITIVE,
+        }
+    }
+
     /// Every numeric parameter, in file order of sections.
     pub fn params(&self) -> Vec<Param> {
         use ParamId::*;
@@ -85,16 +68,20 @@ impl Study {
         push("striking_car.speed_kmh".into(), StrikingSpeed, "km/h", self.striking_car.speed_m_s / KMH);
         push("struck_car.mass_t".into(), StruckMass, "t", self.struck_car.mass_kg / 1e3);
         push("struck_car.speed_kmh".into(), StruckSpeed, "km/h", self.struck_car.speed_m_s / KMH);
+        let element_params = |push: &mut dyn FnMut(String, ParamId, &'static str, f64), e: usize| {
+            let el = &self.elements[e];
+            for (k, (spec, value)) in el.kind.params().iter().zip(&el.values).enumerate() {
+                if let Some(value) = value {
+                    push(format!("{}.{}", el.prefix, spec.key), Element { element: e, param: k }, spec.unit, *value);
+                }
+            }
+        };
         for (j, l) in self.ladings.iter().enumerate() {
-            let n = &l.name;
-            push(format!("lading.{n}.mass_t"), LadingMass(j), "t", l.mass_kg / 1e3);
-            push(format!("lading.{n}.mu"), LadingMu(j), "1", l.mu);
-            push(format!("lading.{n}.k_n_per_m"), LadingK(j), "N/m", l.k_n_per_m);
-            push(format!("lading.{n}.c_n_s_per_m"), LadingC(j), "N s/m", l.c_n_s_per_m);
+            push(format!("lading.{}.mass_t", l.name), LadingMass(j), "t", l.mass_kg / 1e3);
+            element_params(&mut push, j);
         }
-        for (j, l) in self.links.iter().enumerate() {
-            push(format!("link.{}.k_n_per_m", l.name), LinkK(j), "N/m", l.k_n_per_m);
-            push(format!("link.{}.c_n_s_per_m", l.name), LinkC(j), "N s/m", l.c_n_s_per_m);
+        for e in self.ladings.len()..self.elements.len() {
+            element_params(&mut push, e);
         }
         let g = &self.draft_gear;
         let closing = self.striking_car.speed_m_s - self.struck_car.speed_m_s;
@@ -126,10 +113,14 @@ impl Study {
 
     /// Sets parameter `id` to `value` (file units); on a value out of range returns the reason
     /// and leaves the study unchanged.
-    pub fn set_param(&mut self, id: ParamId, value: f64) -> Result<(), &'static str> {
+    pub fn set_param(&mut self, id: ParamId, value: f64) -> Result<(), String> {
         use ParamId::*;
-        if let Some(reason) = check(id, value) {
-            return Err(reason);
+        if !value.is_finite() {
+            return Err("must be a finite number".into());
+        }
+        let range = self.range(id);
+        if !range.contains(value) {
+            return Err(range.describe());
         }
         match id {
             StrikingMass => self.striking_car.mass_kg = value * 1e3,
@@ -137,11 +128,7 @@ impl Study {
             StruckMass => self.struck_car.mass_kg = value * 1e3,
             StruckSpeed => self.struck_car.speed_m_s = value * KMH,
             LadingMass(j) => self.ladings[j].mass_kg = value * 1e3,
-            LadingMu(j) => self.ladings[j].mu = value,
-            LadingK(j) => self.ladings[j].k_n_per_m = value,
-            LadingC(j) => self.ladings[j].c_n_s_per_m = value,
-            LinkK(j) => self.links[j].k_n_per_m = value,
-            LinkC(j) => self.links[j].c_n_s_per_m = value,
+            Element { element, param } => self.elements[element].values[param] = Some(value),
             LoopSpeed => self.draft_gear.loop_speed_m_s = Some(value * KMH),
             SolidTravel => self.draft_gear.solid_travel_m = Some(value * 1e-3),
             SolidStiffness => self.draft_gear.solid_stiffness_n_per_m = value,

@@ -1,8 +1,9 @@
 //! From TOML text (plus `--set` overrides) to a validated [`Study`].
 
 use super::curves::{read_curves, KMH};
+use super::elements;
 use super::reader::{any_finite, non_negative, positive, Reader};
-use super::{Car, DraftGear, Lading, Link, Solver, Study};
+use super::{Car, DraftGear, Lading, Solver, Study};
 use crate::error::InputError;
 use std::collections::BTreeSet;
 use std::path::Path;
@@ -99,7 +100,8 @@ pub fn apply_override(table: &mut Table, arg: &str) -> Result<String, InputError
 }
 
 fn read_root(root: &Reader, dir: &Path) -> Result<Study, InputError> {
-    const KNOWN: [&str; 7] = ["title", "striking_car", "struck_car", "lading", "link", "draft_gear", "solver"];
+    const KNOWN: [&str; 8] =
+        ["title", "striking_car", "struck_car", "lading", "link", "securement", "draft_gear", "solver"];
     let title = root.string("title")?.unwrap_or("").to_string();
     let striking = root.table("striking_car")?.ok_or_else(|| root.missing("striking_car"))?;
     let striking_car = Car {
@@ -114,14 +116,29 @@ fn read_root(root: &Reader, dir: &Path) -> Result<Study, InputError> {
     };
     struck.finish(&["mass_t", "speed_kmh"])?;
 
-    let ladings = match root.table("lading")? {
+    let (ladings, mut elements) = match root.table("lading")? {
         Some(t) => read_ladings(&t)?,
-        None => Vec::new(),
+        None => (Vec::new(), Vec::new()),
     };
-    let links = match root.table("link")? {
-        Some(t) => read_links(&t, &ladings)?,
-        None => Vec::new(),
-    };
+    if let Some(t) = root.table("link")? {
+        elements.extend(elements::links(&t, &ladings)?);
+    }
+    if let Some(t) = root.table("securement")? {
+        let secured = elements::securement(&t, &ladings)?;
+        if let Some((i, body, net_n)) = elements::unbalanced_at_rest(&secured, 2 + ladings.len()) {
+            let e = &secured[i];
+            let name = if body == 1 { "struck_car" } else { &ladings[body - 2].name };
+            return Err(InputError::BadValue {
+                file: root.file.to_string(),
+                key: format!("{}.pretension_n", e.prefix),
+                value: format!("{}", e.value_of("pretension_n").unwrap_or(0.0)),
+                reason: format!(
+                    "the pretensioned elements pull `{name}` with a net {net_n} N at rest; pretension comes in opposed lashings that balance"
+                ),
+            });
+        }
+        elements.extend(secured);
+    }
 
     let solver = match root.table("solver")? {
         Some(t) => read_solver(&t)?,
@@ -136,7 +153,7 @@ fn read_root(root: &Reader, dir: &Path) -> Result<Study, InputError> {
         striking_car,
         struck_car,
         ladings,
-        links,
+        elements,
         draft_gear,
         solver,
         random: Vec::new(),
@@ -145,36 +162,30 @@ fn read_root(root: &Reader, dir: &Path) -> Result<Study, InputError> {
     })
 }
 
-/// Resolves a body name to its index: `struck_car` = 1, lading `j` = 2 + j.
-fn body_index(name: &str, lading_names: &[&str]) -> Option<usize> {
-    if name == "struck_car" {
-        return Some(1);
-    }
-    lading_names.iter().position(|n| *n == name).map(|j| 2 + j)
-}
-
-fn read_ladings(t: &Reader) -> Result<Vec<Lading>, InputError> {
-    const KNOWN: [&str; 5] = ["mass_t", "on", "mu", "k_n_per_m", "c_n_s_per_m"];
+fn read_ladings(t: &Reader) -> Result<(Vec<Lading>, Vec<super::ElementInput>), InputError> {
     let names: Vec<&str> = t.entries().map(|(k, _)| k.as_str()).collect();
     let mut ladings = Vec::new();
+    let mut contacts = Vec::new();
     for (name, value) in t.entries() {
+        if name.is_empty() || name.contains('.') || ["striking_car", "struck_car"].contains(&name.as_str()) {
+            return Err(t.bad(
+                name,
+                value,
+                "is not a usable lading name: it must be non-empty, without dots, and not `striking_car` or `struck_car`",
+            ));
+        }
         let l = t.table(name)?.ok_or_else(|| t.bad(name, value, "must be a table"))?;
         let on = l.required_string("on")?;
-        let support = body_index(on, &names).ok_or_else(|| {
+        let support = elements::body_index(on, &names).ok_or_else(|| {
             l.bad("on", &Value::String(on.into()), "must be `struck_car` or the name of another lading")
         })?;
         if support == 2 + ladings.len() {
             return Err(l.bad("on", &Value::String(on.into()), "a lading cannot stand on itself"));
         }
-        ladings.push(Lading {
-            name: name.clone(),
-            mass_kg: l.checked("mass_t", None, positive)? * 1e3,
-            support,
-            mu: l.checked("mu", Some(0.0), non_negative)?,
-            k_n_per_m: l.checked("k_n_per_m", Some(0.0), non_negative)?,
-            c_n_s_per_m: l.checked("c_n_s_per_m", Some(0.0), non_negative)?,
-        });
-        l.finish(&KNOWN)?;
+        let lading = Lading { name: name.clone(), mass_kg: l.checked("mass_t", None, positive)? * 1e3, support };
+        contacts.push(elements::contact(&l, &lading, ladings.len())?);
+        ladings.push(lading);
+        l.finish(&elements::lading_keys())?;
     }
     // Every chain of supports must reach the struck car.
     for lading in &ladings {
@@ -190,37 +201,7 @@ fn read_ladings(t: &Reader) -> Result<Vec<Lading>, InputError> {
             }
         }
     }
-    Ok(ladings)
-}
-
-fn read_links(t: &Reader, ladings: &[Lading]) -> Result<Vec<Link>, InputError> {
-    const KNOWN: [&str; 3] = ["between", "k_n_per_m", "c_n_s_per_m"];
-    let names: Vec<&str> = ladings.iter().map(|l| l.name.as_str()).collect();
-    let mut links = Vec::new();
-    for (name, value) in t.entries() {
-        let l = t.table(name)?.ok_or_else(|| t.bad(name, value, "must be a table"))?;
-        let between = l.array("between")?.ok_or_else(|| l.missing("between"))?;
-        let bad_between = || {
-            l.bad("between", &Value::Array(between.clone()), "must name two different bodies (struck_car or ladings)")
-        };
-        let ends: Vec<usize> = between
-            .iter()
-            .map(|v| v.as_str().and_then(|s| body_index(s, &names)))
-            .collect::<Option<Vec<_>>>()
-            .ok_or_else(bad_between)?;
-        if ends.len() != 2 || ends[0] == ends[1] {
-            return Err(bad_between());
-        }
-        links.push(Link {
-            name: name.clone(),
-            a: ends[0],
-            b: ends[1],
-            k_n_per_m: l.checked("k_n_per_m", Some(0.0), non_negative)?,
-            c_n_s_per_m: l.checked("c_n_s_per_m", Some(0.0), non_negative)?,
-        });
-        l.finish(&KNOWN)?;
-    }
-    Ok(links)
+    Ok((ladings, contacts))
 }
 
 fn read_solver(t: &Reader) -> Result<Solver, InputError> {

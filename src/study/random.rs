@@ -3,9 +3,9 @@
 //! `[thresholds]` of interest. Read from the raw TOML before the deterministic part is validated:
 //! each distribution is replaced by its mean, which becomes the parameter's nominal value.
 
-use super::params::range;
 use super::{ParamId, Study};
 use crate::error::InputError;
+use crate::sampling::design::Design;
 use crate::sampling::dist::Dist;
 use std::collections::BTreeSet;
 use toml::{Table, Value};
@@ -102,6 +102,17 @@ fn walk(
     Ok(())
 }
 
+impl Study {
+    /// The sampling design of this study's random inputs for `n` cases with `seed`.
+    pub fn design(&self, seed: u64, n: usize) -> Result<Design, InputError> {
+        let names = self.random.iter().map(|r| r.name.clone()).collect();
+        let dists = self.random.iter().map(|r| r.dist.clone()).collect();
+        let s = &self.sampling;
+        Design::new(names, dists, s.latin_hypercube, &s.correlations, seed, n)
+            .map_err(|e| InputError::BadTable { file: self.file.clone(), reason: e.to_string() })
+    }
+}
+
 /// Checks the extracted parts against the validated study and stores them in it.
 pub fn attach(study: &mut Study, ex: Extracted, overridden: &BTreeSet<String>) -> Result<(), InputError> {
     let file = study.file.clone();
@@ -112,16 +123,17 @@ pub fn attach(study: &mut Study, ex: Extracted, overridden: &BTreeSet<String>) -
             key: name.clone(),
             reason: "is not a numeric parameter of this study (see `railimpact params`)".into(),
         })?;
-        let (need, have) = (range(id), dist.support());
+        let (need, have) = (study.range(id), dist.support());
         let below = have.lo < need.lo || (have.lo == need.lo && need.lo_open && !have.lo_open);
-        if below || have.hi > need.hi {
-            let bound = if need.lo_open { format!("> {}", need.lo) } else { format!(">= {}", need.lo) };
+        let above = have.hi > need.hi || (have.hi == need.hi && need.hi_open && need.hi.is_finite());
+        if below || above {
             return Err(InputError::BadDistribution {
                 file: lab,
                 key: name,
                 reason: format!(
-                    "= {}: can produce values outside the parameter's range (must be {bound}); use a bounded or positive distribution (truncnormal, lognormal, uniform, ...)",
-                    dist.describe()
+                    "= {}: can produce values outside the parameter's range ({}); use a bounded or positive distribution (truncnormal, lognormal, uniform, ...)",
+                    dist.describe(),
+                    need.describe()
                 ),
             });
         }

@@ -2,6 +2,7 @@
 //! error, and a final check that no key was left unread (unknown keys are errors).
 
 use crate::error::InputError;
+use crate::model::param::ParamSpec;
 use std::cell::RefCell;
 use std::collections::BTreeSet;
 use toml::{Table, Value};
@@ -18,6 +19,11 @@ pub struct Reader<'a> {
 impl<'a> Reader<'a> {
     pub fn new(file: &'a str, prefix: &str, table: &'a Table, overridden: &'a BTreeSet<String>) -> Self {
         Reader { file, prefix: prefix.to_string(), table, used: RefCell::default(), overridden }
+    }
+
+    /// The dotted name of this table.
+    pub fn prefix(&self) -> &str {
+        &self.prefix
     }
 
     /// The dotted name of `key` in this table.
@@ -98,6 +104,25 @@ impl<'a> Reader<'a> {
             self.used.borrow_mut().insert(key.to_string());
             Ok(None)
         }
+    }
+
+    /// An element parameter by its spec: its value in file units (checked against its range), its
+    /// default, or `None` for an absent optional one.
+    pub fn param(&self, spec: &ParamSpec) -> Result<Option<f64>, InputError> {
+        match self.number(spec.key)? {
+            Some(v) if spec.range.contains(v) => Ok(Some(v)),
+            Some(_) => Err(self.bad(spec.key, self.table.get(spec.key).expect("read above"), &spec.range.describe())),
+            None => match spec.default {
+                Some(d) => Ok(Some(d)),
+                None if spec.optional => Ok(None),
+                None => Err(self.missing(spec.key)),
+            },
+        }
+    }
+
+    /// The raw value of `key`, if present (for error messages).
+    pub fn raw(&self, key: &str) -> Option<&'a Value> {
+        self.table.get(key)
     }
 
     pub fn string(&self, key: &str) -> Result<Option<&'a str>, InputError> {

@@ -2,9 +2,11 @@
 
 #![allow(dead_code)]
 
-use railimpact::kernel::{run, CaseOutputs, Control, NoObserver, Track, Workspace};
+use railimpact::kernel::{simulate_with, CaseOutputs, Control, NoObserver, Observer, Setup};
+use railimpact::model::element::{Output, Slot, COEFFS};
 use railimpact::model::gear::{GearLaw, GEAR_COEFFS};
 use railimpact::model::system::{Params, Topology};
+use railimpact::model::Kind;
 
 /// A "gear" that is a linear spring of stiffness `k_gear` per gear in both directions (so the
 /// cars see `k_gear / 2`: two gears in series, travel = half the closing), no solid stop.
@@ -40,39 +42,88 @@ pub fn constant_gear(force_n: f64) -> GearLaw<f64> {
     }
 }
 
-/// Parameters for bodies of masses `mass_kg` (striking car, struck car, ladings…).
-pub fn params(mass_kg: &[f64], gear: GearLaw<f64>) -> Params<f64> {
-    let n = mass_kg.len() - 2;
-    Params {
+/// A system built by hand: bodies of masses `mass_kg` (striking car, struck car, ladings…),
+/// lading `j` standing on body `support[j]` through a friction contact with no friction, spring
+/// or damper yet, and the gear `gear`.
+pub struct System {
+    pub topo: Topology,
+    pub p: Params<f64>,
+}
+
+pub fn system(mass_kg: &[f64], support: &[usize], gear: GearLaw<f64>) -> System {
+    let elements = support
+        .iter()
+        .enumerate()
+        .map(|(j, &s)| Slot {
+            kind: Kind::Friction,
+            anchor: s,
+            body: 2 + j,
+            name: format!("contact_{}", j + 1),
+            outputs: &[],
+        })
+        .collect();
+    let topo = Topology { support: support.to_vec(), elements };
+    let p = Params {
         mass_kg: mass_kg.to_vec(),
         inv_mass_per_kg: mass_kg.iter().map(|m| 1.0 / m).collect(),
-        friction_capacity_n: vec![0.0; n],
-        contact_k_n_per_m: vec![0.0; n],
-        contact_c_n_s_per_m: vec![0.0; n],
-        link_k_n_per_m: vec![],
-        link_c_n_s_per_m: vec![],
-        inv_v0_s_per_m: 1e3,
+        elements: support.iter().map(|_| [0.0, 1e3, 0.0, 0.0, 0.0, 0.0]).collect(),
         gear,
+    };
+    System { topo, p }
+}
+
+impl System {
+    /// Sets lading `j`'s contact: friction capacity `μN`, spring `k`, damper `c`.
+    pub fn contact(&mut self, j: usize, capacity_n: f64, k_n_per_m: f64, c_n_s_per_m: f64) -> &mut Self {
+        let v = self.p.elements[j][1];
+        self.p.elements[j] = [capacity_n, v, k_n_per_m, c_n_s_per_m, 0.0, 0.0];
+        self
+    }
+    /// Sets the friction switching speed `v0` of every contact.
+    pub fn v0(&mut self, v0_m_s: f64) -> &mut Self {
+        for j in 0..self.topo.n_ladings() {
+            self.p.elements[j][1] = 1.0 / v0_m_s;
+        }
+        self
+    }
+    /// Adds an element of `kind` from `anchor` to `body` with coefficients `c`.
+    pub fn element(
+        &mut self,
+        kind: Kind,
+        anchor: usize,
+        body: usize,
+        name: &str,
+        outputs: &'static [Output],
+        c: [f64; COEFFS],
+    ) -> &mut Self {
+        self.topo.elements.push(Slot { kind, anchor, body, name: name.into(), outputs });
+        self.p.elements.push(c);
+        self
+    }
+    /// Runs the scalar kernel from `y0`; returns outputs and final state.
+    pub fn run(&self, ctl: &Control<f64>, y0: &[f64]) -> (CaseOutputs, Vec<f64>) {
+        self.run_with(ctl, y0, &mut NoObserver)
+    }
+    /// Runs with an observer.
+    pub fn run_with<O: Observer<f64>>(&self, ctl: &Control<f64>, y0: &[f64], obs: &mut O) -> (CaseOutputs, Vec<f64>) {
+        let s = Setup {
+            topology: self.topo.clone(),
+            params: self.p.clone(),
+            control: *ctl,
+            y0: y0.to_vec(),
+            loop_speed_m_s: 0.0,
+            loop_speed_extrapolated: false,
+        };
+        simulate_with(&s, obs)
+    }
+    /// A zero initial state of the right length.
+    pub fn rest(&self) -> Vec<f64> {
+        vec![0.0; self.topo.state_len()]
     }
 }
 
 pub fn control(step_s: f64, t_end_s: f64) -> Control<f64> {
-    Control {
-        step_s,
-        max_steps: (t_end_s / step_s - 1e-9).ceil(),
-        rest_speed_m_s: 1e-3,
-        settle_steps: 1000.0,
-        energy_tolerance: 1e-3,
-    }
-}
-
-/// Runs the scalar kernel from `y0`; returns outputs and final state.
-pub fn run_case(topo: &Topology, p: &Params<f64>, ctl: &Control<f64>, y0: &[f64]) -> (CaseOutputs, Vec<f64>) {
-    let mut y = y0.to_vec();
-    let mut ws = Workspace::new(topo);
-    let mut track = Track::new(topo, p, &y);
-    run(topo, p, ctl, &mut y, &mut ws, &mut track, &mut NoObserver);
-    (CaseOutputs::from_track(topo, &track, &y, ctl.step_s), y)
+    Control { step_s, max_steps: (t_end_s / step_s - 1e-9).ceil(), settle_steps: 1000.0, energy_tolerance: 1e-3 }
 }
 
 /// A temporary folder holding `study.toml` and `data/mt2_draft_gear.csv`, where the study's

@@ -8,16 +8,15 @@
 //! computed independently, so the Parquet files are bit-identical whatever the thread count,
 //! batch size or sharding; [`merge`] of the shards of a run reproduces the unsharded files.
 
+use super::pipeline::{evaluate_table, ok_rows};
 use crate::error::{Error, InputError, Result};
 use crate::fit::GearFit;
-use crate::io::table::{outputs_table, read_parquet};
+use crate::io::table::read_parquet;
 use crate::io::{write_atomic, Column, Table};
-use crate::kernel::{evaluate, BatchOptions, CaseOutputs};
+use crate::kernel::{BatchOptions, CaseOutputs};
 use crate::sampling::design::Design;
-use crate::sampling::CaseTable;
 use crate::stats::{exceedance_rows, fragility_rows, ExceedanceRow, FragilityRow};
-use crate::study::curves::KMH;
-use crate::study::Study;
+use crate::study::{gear_fit, topology, CaseTable, Study};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
@@ -120,22 +119,7 @@ pub fn quantities(study: &Study, extra: &[(String, f64)]) -> Result<Vec<(String,
 
 /// The per-case output columns of `study`.
 pub fn output_names(study: &Study) -> Vec<String> {
-    let n = study.ladings.len();
-    let dummy = CaseOutputs {
-        status: crate::kernel::Status::Ok,
-        slip_lading_m: vec![0.0; n],
-        slip_on_support_m: vec![0.0; n],
-        final_slip_lading_m: vec![0.0; n],
-        final_slip_on_support_m: vec![0.0; n],
-        max_gear_travel_m: 0.0,
-        peak_coupler_force_n: 0.0,
-        peak_accel_m_s2: vec![0.0; n + 2],
-        energy_residual_j: 0.0,
-        initial_energy_j: 0.0,
-        end_time_s: 0.0,
-        steps: 0,
-    };
-    dummy.numeric_columns().into_iter().map(|(n, _)| n).collect()
+    CaseOutputs::column_names(&topology(study))
 }
 
 /// Runs the study's Monte Carlo.
@@ -154,8 +138,8 @@ pub fn run(study: &Study, opts: &McOptions, progress: &(dyn Fn(usize) + Sync)) -
         ));
     }
     let quantities = quantities(study, &opts.extra_thresholds)?;
-    let fit = GearFit::for_study(study)?;
-    let design = Design::new(study, opts.seed, opts.samples)?;
+    let fit = gear_fit(study)?;
+    let design = study.design(opts.seed, opts.samples)?;
     let n = opts.samples as u64;
     let (first, end) = match opts.shard {
         Some((k, m)) => (((k - 1) as u64 * n) / m as u64, (k as u64 * n) / m as u64),
@@ -221,33 +205,13 @@ fn evaluate_cases(
     batch: &BatchOptions,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<Table> {
-    let columns = design.columns(ids);
-    let table = CaseTable::new(study, design.names.clone(), columns, "sampled inputs")?;
-    let speeds: Vec<f64> = (0..ids.len())
-        .map(|i| {
-            let s = table.study(study, i);
-            (s.striking_car.speed_m_s - s.struck_car.speed_m_s) / KMH
-        })
-        .collect();
-    let outputs = evaluate(table.len(), |i| table.setup(study, fit, i), |i| speeds[i], batch, progress);
-    let mut names = vec!["impact_speed_kmh".to_string()];
-    names.extend(table.names.iter().cloned());
-    let mut cols = vec![speeds];
-    cols.extend(table.columns.iter().cloned());
-    let body = outputs_table(&names, &cols, &outputs);
-    let mut t = Table::default();
-    t.push("case_id", Column::U64(ids.to_vec()));
-    for (n, c) in body.names.into_iter().zip(body.columns) {
-        t.push(n, c);
-    }
-    Ok(t)
-}
-
-fn ok_mask(cases: &Table) -> Vec<bool> {
-    match cases.column("status") {
-        Some(Column::Str(s)) => s.iter().map(|x| x == "ok").collect(),
-        _ => vec![],
-    }
+    let table = CaseTable::new(study, design.names.clone(), design.columns(ids), "sampled inputs")?;
+    let ev = evaluate_table(study, fit, &table, batch, progress);
+    let leading = vec![
+        ("case_id".to_string(), Column::U64(ids.to_vec())),
+        ("impact_speed_kmh".to_string(), Column::F64(ev.impact_speed_kmh.clone())),
+    ];
+    Ok(ev.table(leading, &table))
 }
 
 /// Thresholds of a quantity: its explicit ones, or an automatic grid from 0 to the largest value
@@ -261,7 +225,7 @@ fn thresholds_of(explicit: &[f64], values: &[f64], ok: &[bool]) -> Vec<f64> {
 }
 
 fn smallest_probability_cov(cases: &Table, quantities: &[(String, Vec<f64>)], level: f64) -> f64 {
-    let ok = ok_mask(cases);
+    let ok = ok_rows(cases);
     let any_explicit = quantities.iter().any(|(_, t)| !t.is_empty());
     let mut worst = f64::INFINITY;
     let mut smallest = f64::INFINITY;
@@ -287,7 +251,7 @@ fn smallest_probability_cov(cases: &Table, quantities: &[(String, Vec<f64>)], le
 
 /// Exceedance and fragility rows from a case table (the same for a run and for merged shards).
 pub fn analyse(facts: RunFacts, cases: Table) -> McRun {
-    let ok = ok_mask(&cases);
+    let ok = ok_rows(&cases);
     let speeds = cases.f64_column("impact_speed_kmh").unwrap_or_default();
     let (lo, hi) = speeds.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
     let lo = (lo / SPEED_BIN_KMH).floor() * SPEED_BIN_KMH;
@@ -345,7 +309,7 @@ pub fn write_run(dir: &Path, run: &McRun) -> Result<()> {
     write_table(&dir.join("fragility.parquet"), &fragility_table(&run.fragility))?;
     let json = serde_json::to_string_pretty(&run.facts).expect("facts serialise");
     write_atomic(&dir.join("run.json"), json.as_bytes())?;
-    crate::report::write_summary(dir, run)
+    super::report::write_summary(dir, run)
 }
 
 /// Combines the shard folders of one run into the outputs of the unsharded run.

@@ -2,8 +2,8 @@
 //! reference run, and the largest `h` that keeps every slip within a tolerance of it.
 
 use crate::fit::GearFit;
-use crate::kernel::{setup, simulate, CaseOutputs};
-use crate::study::Study;
+use crate::kernel::{simulate, CaseOutputs, Status};
+use crate::study::{setup, Study};
 
 /// One step size's result.
 #[derive(Debug, Clone)]
@@ -54,7 +54,7 @@ pub fn largest_good_step(results: &[StepResult], tolerance_m: f64) -> Option<f64
     sorted.sort_by(|a, b| a.step_s.total_cmp(&b.step_s));
     let mut best = None;
     for r in sorted {
-        if r.max_slip_error_m <= tolerance_m && r.outputs.status.as_str() == "ok" {
+        if r.max_slip_error_m <= tolerance_m && r.outputs.status == Status::Ok {
             best = Some(r.step_s);
         } else {
             break;

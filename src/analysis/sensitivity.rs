@@ -11,17 +11,15 @@
 //! independence. A block `j` any of whose `d + 2` runs did not end `ok` is left out of the
 //! estimates, and counted. An output that does not vary gets a note and no indices.
 
+use super::pipeline::evaluate_table;
 use crate::error::{InputError, Result};
-use crate::fit::GearFit;
 use crate::io::plot::{write_bars, BarPanel};
 use crate::io::{write_atomic, write_table, Column, Table};
-use crate::kernel::{evaluate, BatchOptions};
+use crate::kernel::BatchOptions;
 use crate::sampling::saltelli::saltelli_row;
-use crate::sampling::CaseTable;
 use crate::stats::regression::{regression, Regression};
 use crate::stats::sobol::{sobol_indices, SobolIndex};
-use crate::study::curves::KMH;
-use crate::study::Study;
+use crate::study::{gear_fit, CaseTable, Study};
 use std::fmt::Write;
 use std::path::Path;
 use std::time::Instant;
@@ -82,8 +80,8 @@ pub fn run(study: &Study, opts: &SensOptions, progress: &(dyn Fn(usize) + Sync))
         }
         .into());
     }
-    let quantities = crate::mc::quantities(study, &opts.extra_thresholds)?;
-    let fit = GearFit::for_study(study)?;
+    let quantities = super::mc::quantities(study, &opts.extra_thresholds)?;
+    let fit = gear_fit(study)?;
     let d = study.random.len();
     let (n, runs) = (opts.samples, opts.samples * (d + 2));
     let rows: Vec<Vec<f64>> = (0..runs)
@@ -95,23 +93,12 @@ pub fn run(study: &Study, opts: &SensOptions, progress: &(dyn Fn(usize) + Sync))
     let names: Vec<String> = study.random.iter().map(|r| r.name.clone()).collect();
     let columns: Vec<Vec<f64>> = (0..d).map(|k| rows.iter().map(|r| r[k]).collect()).collect();
     let table = CaseTable::new(study, names.clone(), columns.clone(), "Saltelli design")?;
-    let speeds: Vec<f64> = (0..runs)
-        .map(|i| {
-            let s = table.study(study, i);
-            (s.striking_car.speed_m_s - s.struck_car.speed_m_s) / KMH
-        })
-        .collect();
     let started = Instant::now();
-    let outputs = evaluate(runs, |i| table.setup(study, &fit, i), |i| speeds[i], &opts.batch, progress);
+    let ev = evaluate_table(study, &fit, &table, &opts.batch, progress);
     let wall_time_s = started.elapsed().as_secs_f64();
-    let ok: Vec<bool> = outputs.iter().map(|o| o.status.as_str() == "ok").collect();
+    let ok = ev.ok();
     let blocks: Vec<usize> = (0..n).filter(|&j| (0..d + 2).all(|k| ok[j * (d + 2) + k])).collect();
-    let column = |name: &str| -> Vec<f64> {
-        outputs
-            .iter()
-            .map(|o| o.numeric_columns().into_iter().find(|(c, _)| c == name).map_or(f64::NAN, |(_, v)| v))
-            .collect()
-    };
+    let column = |name: &str| ev.column(name);
     let mut result = Vec::new();
     for (q, thresholds) in &quantities {
         let y = column(q);
@@ -130,7 +117,7 @@ pub fn run(study: &Study, opts: &SensOptions, progress: &(dyn Fn(usize) + Sync))
         blocks_used: blocks.len(),
         failed_runs: ok.iter().filter(|o| !**o).count(),
         wall_time_s,
-        case_steps: outputs.iter().map(|o| o.steps).sum(),
+        case_steps: ev.steps(),
         step_s: study.solver.step_s,
         quantities: result,
     })

@@ -2,10 +2,10 @@
 //! bands, fragility curves against impact speed, histograms of the sampled inputs, and the run's
 //! facts.
 
+use super::mc::McRun;
 use crate::error::Result;
 use crate::io::plot::{write_svg, Panel, Series, Style};
 use crate::io::write_atomic;
-use crate::mc::McRun;
 use std::fmt::Write;
 use std::path::Path;
 

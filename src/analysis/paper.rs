@@ -10,9 +10,9 @@ use crate::error::{InputError, Result};
 use crate::fit::GearFit;
 use crate::io::plot::{write_svg, Panel, Series, Style};
 use crate::io::{write_atomic, write_table, Column, Table};
-use crate::kernel::{setup, simulate, CaseOutputs};
+use crate::kernel::{simulate, CaseOutputs};
 use crate::model::gear::gear_force;
-use crate::study::{curves::KMH, load_study, Study};
+use crate::study::{curves::KMH, gear_fit, load_study, setup, Study};
 use rayon::prelude::*;
 use std::path::Path;
 
@@ -60,7 +60,7 @@ pub fn load_cases(studies_dir: &Path) -> Result<Vec<PaperCase>> {
                 }
                 .into());
             }
-            let fit = GearFit::for_study(&study)?;
+            let fit = gear_fit(&study)?;
             Ok(PaperCase { name: case.to_string(), study, fit })
         })
         .collect()
@@ -156,8 +156,8 @@ pub fn write_outputs(out: &Path, cases: &[PaperCase], rows: &[PaperRow]) -> Resu
                 "Figure {fig}: {case}, m1 = {} t, m2 = {} t, mu1 = {}, mu2 = {}",
                 l[0].mass_kg / 1e3,
                 l[1].mass_kg / 1e3,
-                l[0].mu,
-                l[1].mu
+                study.elements[0].value_of("mu").unwrap_or(0.0),
+                study.elements[1].value_of("mu").unwrap_or(0.0)
             ),
             x_label: "impact speed v_L (km/h)".into(),
             y_label: "relative displacement (m)".into(),

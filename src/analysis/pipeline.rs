@@ -1,0 +1,92 @@
+//! The one evaluation pipeline every analysis uses: a table of cases over a study, evaluated by
+//! the lockstep kernel on all cores, into per-case outputs and a column table.
+//!
+//! In: a study, its draft-gear fit, a [`CaseTable`] (explicit, sampled or from a Saltelli
+//! design), batch options. Out: [`Evaluated`]: each case's impact speed and outputs, in case
+//! order, whatever the grouping or thread count; [`Evaluated::table`] makes the columns that
+//! `cases.parquet` and `eval` write (inputs, every per-case output, `status`).
+
+use crate::fit::GearFit;
+use crate::io::table::outputs_table;
+use crate::io::{Column, Table};
+use crate::kernel::{evaluate, BatchOptions, CaseOutputs, Status};
+use crate::model::system::Topology;
+use crate::study::curves::KMH;
+use crate::study::{topology, CaseTable, Study};
+
+/// The evaluated cases of one table.
+#[derive(Debug, Clone)]
+pub struct Evaluated {
+    /// The study's topology (the same for every case): it names the output columns.
+    pub topology: Topology,
+    /// Impact (closing) speed of each case (km/h).
+    pub impact_speed_kmh: Vec<f64>,
+    pub outputs: Vec<CaseOutputs>,
+}
+
+/// Evaluates every case of `table`. Cases are grouped by impact speed, so a group's lanes end at
+/// similar times; `progress(k)` is told after each chunk of `k` cases.
+pub fn evaluate_table(
+    study: &Study,
+    fit: &GearFit,
+    table: &CaseTable,
+    batch: &BatchOptions,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Evaluated {
+    let impact_speed_kmh: Vec<f64> = (0..table.len())
+        .map(|i| {
+            let s = table.study(study, i);
+            (s.striking_car.speed_m_s - s.struck_car.speed_m_s) / KMH
+        })
+        .collect();
+    let outputs = evaluate(table.len(), |i| table.setup(study, fit, i), |i| impact_speed_kmh[i], batch, progress);
+    Evaluated { topology: topology(study), impact_speed_kmh, outputs }
+}
+
+impl Evaluated {
+    /// Whether each case ended [`Status::Ok`].
+    pub fn ok(&self) -> Vec<bool> {
+        self.outputs.iter().map(|o| o.status == Status::Ok).collect()
+    }
+
+    /// Cases whose status is not ok.
+    pub fn not_ok(&self) -> usize {
+        self.outputs.iter().filter(|o| o.status != Status::Ok).count()
+    }
+
+    /// RK4 steps taken over all cases.
+    pub fn steps(&self) -> u64 {
+        self.outputs.iter().map(|o| o.steps).sum()
+    }
+
+    /// Output `name` of every case (NaN where a case lacks it).
+    pub fn column(&self, name: &str) -> Vec<f64> {
+        let names = CaseOutputs::column_names(&self.topology);
+        match names.iter().position(|n| n == name) {
+            Some(c) => self.outputs.iter().map(|o| o.values(&self.topology)[c]).collect(),
+            None => vec![f64::NAN; self.outputs.len()],
+        }
+    }
+
+    /// The case table: `leading` columns, the input columns of `table`, every per-case output and
+    /// `status`.
+    pub fn table(&self, leading: Vec<(String, Column)>, table: &CaseTable) -> Table {
+        let mut t = Table::default();
+        for (n, c) in leading {
+            t.push(n, c);
+        }
+        let body = outputs_table(&self.topology, &table.names, &table.columns, &self.outputs);
+        for (n, c) in body.names.into_iter().zip(body.columns) {
+            t.push(n, c);
+        }
+        t
+    }
+}
+
+/// Whether each row of a case table read back from a file has status ok.
+pub fn ok_rows(cases: &Table) -> Vec<bool> {
+    match cases.column("status") {
+        Some(Column::Str(s)) => s.iter().map(|x| Status::parse(x) == Some(Status::Ok)).collect(),
+        _ => vec![],
+    }
+}

@@ -1,0 +1,198 @@
+//! The interface every element of the model implements, and the dispatch over the registered kinds.
+//!
+//! An element acts between an *anchor* body and a *body* (a lading): a friction contact, a
+//! spring-damper link, a lashing, a blocking; or it modifies another element (a top-over lashing
+//! presses a lading down, raising the normal force of the friction contacts beneath it). Each kind
+//! is one file holding its parameters ([`ParamSpec`] table), its force law, its stored energy, its
+//! dissipated power and its per-case outputs, all behind the [`Element`] trait. The kernel never
+//! learns the kinds: it loops over [`Slot`]s and calls [`Kind::eval`], a `match` the compiler
+//! resolves per element with every arm inlined, for one `f64` or one lane vector alike.
+//!
+//! Conventions: `dx = x_anchor − x_body`, `dv = ẋ_anchor − ẋ_body`; [`Eval::force_n`] is the force
+//! on the body along +x (the anchor feels the opposite). An element's per-lane numbers are a fixed
+//! array of [`COEFFS`] coefficients, so the batch kernel packs every kind the same way.
+//!
+//! Registering a new kind is one line in the `elements!` list of `src/model/mod.rs`.
+
+use super::lane::Lane;
+use super::param::ParamSpec;
+
+/// Per-lane coefficients an element carries.
+pub const COEFFS: usize = 6;
+
+/// One element's coefficients, one `L` each.
+pub type Coeffs<L> = [L; COEFFS];
+
+/// How an element is attached, which decides the keys that place it in a study file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Attach {
+    /// A lading's contact with what it stands on, declared in the lading's own table.
+    Contact,
+    /// `between = [A, B]`: a symmetric pair of bodies (`[link.NAME]`).
+    Pair,
+    /// `between = [ANCHOR, LADING]` and `restrains = "towards_impact" | "away_from_impact"`.
+    Directed,
+    /// `lading = NAME`: acts on one lading's normal force, no force of its own in the motion.
+    Lading,
+}
+
+/// What an element contributes to one derivative evaluation.
+#[derive(Debug, Clone, Copy)]
+pub struct Eval<L> {
+    /// Force on the body along +x (N); the anchor feels `−force_n`.
+    pub force_n: L,
+    /// The part of `force_n` that comes from stored (elastic) energy (N).
+    pub elastic_n: L,
+    /// Power dissipated by friction (W, >= 0).
+    pub friction_w: L,
+    /// Power dissipated by dampers (W, >= 0).
+    pub damping_w: L,
+}
+
+impl<L: Lane> Eval<L> {
+    /// No force and no power.
+    #[inline(always)]
+    pub fn zero() -> Self {
+        let z = L::splat(0.0);
+        Eval { force_n: z, elastic_n: z, friction_w: z, damping_w: z }
+    }
+}
+
+/// What the study layer knows when it turns an element's parameters into coefficients.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Context {
+    /// Normal force on this element's friction contact, clamping included (N).
+    pub normal_force_n: f64,
+    /// `1 / v0`, the friction switching speed's reciprocal (s/m), seed eq. 4.4.
+    pub inv_v0_s_per_m: f64,
+    /// +1 for `restrains = "towards_impact"`, −1 for `"away_from_impact"`.
+    pub sign: f64,
+}
+
+/// A per-case output of an element, named after the element in the output columns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Output {
+    /// `peak_force_<NAME>_n`: the largest |force| the element carried.
+    PeakForce,
+    /// `broken_<NAME>`: 1 if the element broke during the case, else 0.
+    Broken,
+}
+
+/// An element kind: a typed front over the common coefficient array.
+pub trait Element {
+    /// The `kind = "..."` of a `[securement.NAME]` table (or the kind's name in messages).
+    const KIND: &'static str;
+    const ATTACH: Attach;
+    /// Its parameters, in the order of the SI values handed to [`Element::coefficients`].
+    const PARAMS: &'static [ParamSpec];
+
+    /// Checks that involve several parameters (SI values): the offending key and the reason.
+    fn check(_si: &[f64]) -> Result<(), (&'static str, &'static str)> {
+        Ok(())
+    }
+    /// The per-lane coefficients of one case, from its SI parameter values.
+    fn coefficients(si: &[f64], ctx: &Context) -> [f64; COEFFS];
+    /// Force and power at relative displacement `dx` and relative speed `dv`.
+    fn eval<L: Lane>(c: &Coeffs<L>, dx: L, dv: L) -> Eval<L>;
+    /// Energy stored in the element (J).
+    fn energy<L: Lane>(c: &Coeffs<L>, dx: L) -> L;
+    /// Lanes in which the element breaks while carrying `force_n`. Default: it never breaks.
+    #[inline(always)]
+    fn breaks<L: Lane>(_c: &Coeffs<L>, _force_n: L) -> L::Mask {
+        let z = L::splat(0.0);
+        z.gt(z)
+    }
+    /// Its coefficients once broken (it then carries no force).
+    #[inline(always)]
+    fn broken<L: Lane>(c: &Coeffs<L>) -> Coeffs<L> {
+        *c
+    }
+    /// Whether it can break at all (so the step loop checks it).
+    fn can_break() -> bool {
+        false
+    }
+    /// Its per-case outputs, given its parameter values (SI).
+    fn outputs(_si: &[f64]) -> &'static [Output] {
+        &[]
+    }
+    /// Clamping force it adds to a lading's friction contacts (N); see `top_over_lashing`.
+    fn clamping_force_n(_si: &[f64]) -> f64 {
+        0.0
+    }
+}
+
+/// An element placed in a system: its kind, the bodies it joins, its name and its outputs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Slot {
+    pub kind: super::Kind,
+    /// Body index of the anchor (the support of a contact, the first of a pair).
+    pub anchor: usize,
+    /// Body index of the body it acts on (the lading).
+    pub body: usize,
+    /// Its name in output columns (`front_lashing`).
+    pub name: String,
+    pub outputs: &'static [Output],
+}
+
+/// Declares the registered kinds: the modules, the [`Kind`](super::Kind) enum and its dispatch.
+macro_rules! elements {
+    ($($variant:ident => $module:ident :: $ty:ident),* $(,)?) => {
+        $(pub mod $module;)*
+
+        /// The registered element kinds.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+        pub enum Kind {
+            $($variant),*
+        }
+
+        impl Kind {
+            /// Every kind, in registration order.
+            pub const ALL: &'static [Kind] = &[$(Kind::$variant),*];
+
+            pub fn name(self) -> &'static str {
+                match self { $(Kind::$variant => <$module::$ty as $crate::model::element::Element>::KIND),* }
+            }
+            pub fn from_name(name: &str) -> Option<Kind> {
+                Kind::ALL.iter().copied().find(|k| k.name() == name)
+            }
+            pub fn attach(self) -> $crate::model::element::Attach {
+                match self { $(Kind::$variant => <$module::$ty as $crate::model::element::Element>::ATTACH),* }
+            }
+            pub fn params(self) -> &'static [$crate::model::param::ParamSpec] {
+                match self { $(Kind::$variant => <$module::$ty as $crate::model::element::Element>::PARAMS),* }
+            }
+            pub fn check(self, si: &[f64]) -> Result<(), (&'static str, &'static str)> {
+                match self { $(Kind::$variant => <$module::$ty as $crate::model::element::Element>::check(si)),* }
+            }
+            pub fn coefficients(self, si: &[f64], ctx: &$crate::model::element::Context) -> [f64; $crate::model::element::COEFFS] {
+                match self { $(Kind::$variant => <$module::$ty as $crate::model::element::Element>::coefficients(si, ctx)),* }
+            }
+            #[inline(always)]
+            pub fn eval<L: $crate::model::Lane>(self, c: &$crate::model::element::Coeffs<L>, dx: L, dv: L) -> $crate::model::element::Eval<L> {
+                match self { $(Kind::$variant => <$module::$ty as $crate::model::element::Element>::eval(c, dx, dv)),* }
+            }
+            #[inline(always)]
+            pub fn energy<L: $crate::model::Lane>(self, c: &$crate::model::element::Coeffs<L>, dx: L) -> L {
+                match self { $(Kind::$variant => <$module::$ty as $crate::model::element::Element>::energy(c, dx)),* }
+            }
+            #[inline(always)]
+            pub fn breaks<L: $crate::model::Lane>(self, c: &$crate::model::element::Coeffs<L>, force_n: L) -> L::Mask {
+                match self { $(Kind::$variant => <$module::$ty as $crate::model::element::Element>::breaks(c, force_n)),* }
+            }
+            #[inline(always)]
+            pub fn broken<L: $crate::model::Lane>(self, c: &$crate::model::element::Coeffs<L>) -> $crate::model::element::Coeffs<L> {
+                match self { $(Kind::$variant => <$module::$ty as $crate::model::element::Element>::broken(c)),* }
+            }
+            pub fn can_break(self) -> bool {
+                match self { $(Kind::$variant => <$module::$ty as $crate::model::element::Element>::can_break()),* }
+            }
+            pub fn outputs(self, si: &[f64]) -> &'static [$crate::model::element::Output] {
+                match self { $(Kind::$variant => <$module::$ty as $crate::model::element::Element>::outputs(si)),* }
+            }
+            pub fn clamping_force_n(self, si: &[f64]) -> f64 {
+                match self { $(Kind::$variant => <$module::$ty as $crate::model::element::Element>::clamping_force_n(si)),* }
+            }
+        }
+    };
+}
+pub(crate) use elements;

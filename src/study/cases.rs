@@ -1,0 +1,82 @@
+//! Cases to evaluate: a study's nominal values with some parameters set per case.
+//!
+//! In: a validated [`Study`] and a table of values (one column per parameter name, one row per
+//! case, file units). Out: a [`CaseTable`] checked once, every value against its parameter's range,
+//! before any case runs; [`CaseTable::setup`] then builds case `i`'s kernel input. Every sampler
+//! (an explicit table, distributions, Latin hypercube, Saltelli designs) produces such a table.
+
+use super::{setup, ParamId, Study};
+use crate::error::InputError;
+use crate::fit::GearFit;
+use crate::kernel::Setup;
+
+/// Per-case parameter values over a base study.
+#[derive(Debug, Clone)]
+pub struct CaseTable {
+    pub names: Vec<String>,
+    ids: Vec<ParamId>,
+    /// `columns[c][i]`: parameter `c` of case `i`, in the parameter's file unit.
+    pub columns: Vec<Vec<f64>>,
+}
+
+impl CaseTable {
+    /// Checks names against the study and every value against its range; `file` names the
+    /// table in errors, whose rows count from 1 after the header.
+    pub fn new(study: &Study, names: Vec<String>, columns: Vec<Vec<f64>>, file: &str) -> Result<Self, InputError> {
+        let bad_table = |reason: String| InputError::BadTable { file: file.to_string(), reason };
+        let rows = columns.first().map_or(0, Vec::len);
+        if names.is_empty() || rows == 0 {
+            return Err(bad_table("the case table is empty (no columns or no rows)".into()));
+        }
+        let mut ids = Vec::with_capacity(names.len());
+        for (c, name) in names.iter().enumerate() {
+            let id = study.param_id(name).ok_or_else(|| {
+                bad_table(format!(
+                    "unknown column `{name}`: not a parameter of {} (see `railimpact params`)",
+                    study.file
+                ))
+            })?;
+            if ids.contains(&id) || names[..c].contains(name) {
+                return Err(bad_table(format!("column `{name}` appears twice")));
+            }
+            ids.push(id);
+        }
+        let mut probe = study.clone();
+        for (c, col) in columns.iter().enumerate() {
+            if col.len() != rows {
+                return Err(bad_table(format!("column `{}` has {} rows, expected {rows}", names[c], col.len())));
+            }
+            for (i, &v) in col.iter().enumerate() {
+                probe.set_param(ids[c], v).map_err(|reason| InputError::BadRow {
+                    file: file.to_string(),
+                    row: i + 1,
+                    column: names[c].clone(),
+                    value: format!("{v}"),
+                    reason,
+                })?;
+            }
+        }
+        Ok(CaseTable { names, ids, columns })
+    }
+
+    pub fn len(&self) -> usize {
+        self.columns.first().map_or(0, Vec::len)
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The study of case `i`.
+    pub fn study(&self, base: &Study, i: usize) -> Study {
+        let mut s = base.clone();
+        for (c, &id) in self.ids.iter().enumerate() {
+            s.set_param(id, self.columns[c][i]).expect("values were checked in CaseTable::new");
+        }
+        s
+    }
+
+    /// The kernel input of case `i`.
+    pub fn setup(&self, base: &Study, fit: &GearFit, i: usize) -> Setup {
+        setup(&self.study(base, i), fit)
+    }
+}
