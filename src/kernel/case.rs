@@ -24,8 +24,9 @@
 //!    - *not settled*: `t_end` was reached first;
 //! 3. one RK4 step.
 //!
-//! A settled case whose energy balance misses by more than `energy_tolerance × E₀` is unstable
-//! (a case with no energy at all, `E₀ = 0`, balances exactly and is ok).
+//! A settled case whose energy balance misses by more than `energy_tolerance × E₀ +`
+//! [`ENERGY_FLOOR_J`] is unstable (so a case with no or almost no energy, a coupling at 0 or
+//! 1e-4 km/h, is ok when nothing in it goes wrong).
 
 use super::rk4::{finish_step, first_stage, Workspace};
 use crate::model::element::COEFFS;
@@ -37,6 +38,11 @@ use crate::model::Lane;
 pub const REST_SPEED_M_S: f64 = 1e-3;
 /// Elastic force on a lading, beyond what its friction holds, that still counts as at rest (N).
 pub const REST_FORCE_N: f64 = 0.1;
+/// Energy residual that is always accepted (J), whatever `E₀`: one step across the draft gear's
+/// preload jump at contact errs by up to `F v h` (80 kN × 3e-5 m/s × 1e-5 s ≈ 2e-5 J at
+/// 1e-4 km/h), which is no instability, and below a millijoule a residual says nothing about the
+/// impacts this tool is for (E₀ of 1e4–1e6 J).
+pub const ENERGY_FLOOR_J: f64 = 1e-3;
 
 /// Status codes held in a lane while running (f64 so they live in the lane type).
 pub mod code {
@@ -201,7 +207,8 @@ pub fn run<L: Lane, O: Observer<L>>(
     let mut absorbed = mechanical_energy(topo, p, y);
     absorbed = absorbed + y[topo.w_gear()] + y[topo.w_friction()] + y[topo.w_damping()] + track.work_break_j;
     track.energy_residual_j = track.initial_energy_j - absorbed;
-    let off_balance = (ctl.energy_tolerance * track.initial_energy_j).lt_abs(track.energy_residual_j);
+    let allowed = ctl.energy_tolerance * track.initial_energy_j + L::splat(ENERGY_FLOOR_J);
+    let off_balance = allowed.lt_abs(track.energy_residual_j);
     let bad = L::or(off_balance, L::not(track.energy_residual_j.is_finite()));
     track.status = L::select(bad, L::splat(code::UNSTABLE), track.status);
 }

@@ -10,6 +10,8 @@
 pub mod element;
 pub mod gear;
 pub mod lane;
+#[cfg(test)]
+mod lane_check;
 pub mod param;
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod simd_x86;

@@ -10,10 +10,12 @@
 //! slice (with gathers) instead of along each array, which made the array version barely faster
 //! than the scalar path. With vector types in the IR that cannot happen.
 //!
-//! Safety: [`Avx512`] and [`Avx2`] execute AVX-512F and AVX2 instructions. They are only created by
-//! the batch kernel inside functions it calls after `is_x86_feature_detected!` confirmed the CPU
-//! has those features (see `kernel::batch`); they must not be used elsewhere. [`Sse2`] is always
-//! safe on x86-64.
+//! Safety: [`Avx512`] and [`Avx2`] execute AVX-512F and AVX2 instructions from safe methods, so
+//! they must only exist on a CPU that has those features. The module is crate-private: code
+//! outside the crate cannot name, build or call them. Inside it, only `kernel::batch` builds
+//! them, inside its `#[target_feature]` entry points, which it calls only after
+//! `is_x86_feature_detected!` confirmed every feature those entry points are compiled with (and
+//! the lane tests, behind the same check). [`Sse2`] is always safe on x86-64.
 
 #![allow(clippy::undocumented_unsafe_blocks)]
 

@@ -163,25 +163,4 @@ impl<const N: usize> Lane for Wide<N> {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn every_operation_matches_the_scalar_lane_for_lane() {
-        let a = [1.5, -2.0, 0.0, -0.0, f64::INFINITY, f64::NAN, 1e-310, 3.0];
-        let b = [2.5, -2.0, -0.0, 0.0, 1.0, 1.0, -1e-310, f64::NEG_INFINITY];
-        let (wa, wb) = (Wide(a), Wide(b));
-        for i in 0..8 {
-            let (x, y) = (a[i], b[i]);
-            let same = |w: Wide<8>, s: f64| w.0[i].to_bits() == s.to_bits() || (w.0[i].is_nan() && s.is_nan());
-            assert!(same(wa + wb, x + y) && same(wa - wb, x - y) && same(wa * wb, x * y) && same(wa / wb, x / y));
-            assert!(same(wa.min(wb), Lane::min(x, y)) && same(wa.max(wb), Lane::max(x, y)));
-            assert!(same(wa.abs(), x.abs()) && same(-wa, -x));
-            assert_eq!(wa.gt(wb).0[i] != 0, x > y);
-            assert_eq!(wa.le(wb).0[i] != 0, x <= y);
-            assert_eq!(wa.is_finite().0[i] != 0, x.is_finite());
-            assert!(same(Wide::select(wa.gt(wb), wa, wb), if x > y { x } else { y }));
-        }
-    }
-}
+// Tested operation by operation against `f64` in `super::lane_check`.

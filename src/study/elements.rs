@@ -178,5 +178,9 @@ pub fn unbalanced_at_rest(elements: &[ElementInput], n_bodies: usize) -> Option<
             }
         }
     }
-    (0..n_bodies).find(|&b| net[b].abs() > 1e-9 * scale[b]).map(|b| (culprit[b].expect("a force acts"), b, net[b]))
+    // Ladings first: a lading pulled off balance is what the user set up; the car only reacts.
+    (FIRST_LADING..n_bodies)
+        .chain(0..FIRST_LADING)
+        .find(|&b| net[b].abs() > 1e-9 * scale[b])
+        .map(|b| (culprit[b].expect("a force acts"), b, net[b]))
 }
