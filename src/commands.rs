@@ -15,6 +15,28 @@ use std::io::IsTerminal;
 use std::path::Path;
 use std::time::Instant;
 
+/// Writes one line to standard output; a reader that has gone away (`| head`) ends the program
+/// quietly with success instead of a panic.
+macro_rules! out {
+    ($($t:tt)*) => { emit(&format!($($t)*), true) };
+}
+
+/// Like [`out!`] without the newline.
+macro_rules! out_raw {
+    ($($t:tt)*) => { emit(&format!($($t)*), false) };
+}
+
+fn emit(text: &str, newline: bool) {
+    use std::io::Write;
+    let mut o = std::io::stdout().lock();
+    let written = o.write_all(text.as_bytes()).and_then(|_| if newline { o.write_all(b"\n") } else { Ok(()) });
+    if let Err(e) = written.and_then(|_| o.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+    }
+}
+
 fn progress_bar(n: usize, quiet: bool) -> ProgressBar {
     if quiet || !std::io::stderr().is_terminal() {
         return ProgressBar::hidden();
@@ -65,6 +87,13 @@ pub fn run(a: &SampleArgs, shard: Option<&str>, target_cov: Option<f64>) -> anyh
     mc::write_run(&out, &result)?;
     if !a.quiet {
         let f = &result.facts;
+        let fl = &result.flags;
+        if fl.loop_speed_extrapolated + fl.gear_solid > 0 {
+            eprintln!(
+                "note: {} cases lie outside the tested loops (nearest loop used), {} closed a gear solid: see summary.md",
+                fl.loop_speed_extrapolated, fl.gear_solid
+            );
+        }
         eprintln!(
             "{} cases in {:.2} s: {:.1} cases/s, {:.3e} case-steps/s; wrote {}/{{cases,exceedance,fragility}}.parquet, run.json, summary.md",
             result.cases.rows(),
@@ -142,6 +171,20 @@ pub fn merge(dirs: &[std::path::PathBuf], out: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
+pub fn compare(dirs: &[std::path::PathBuf], quantity: &str, out: &Path) -> anyhow::Result<()> {
+    use railimpact::analysis::compare::{read_method, write_comparison};
+    let methods = dirs.iter().map(|d| read_method(d, quantity)).collect::<Result<Vec<_>, _>>()?;
+    let shown: Vec<String> = dirs.iter().map(|d| d.display().to_string()).collect();
+    let command = format!("railimpact compare {} --quantity {quantity} --out {}", shown.join(" "), out.display());
+    write_comparison(out, &methods, quantity, &command)?;
+    eprintln!(
+        "compared {} runs; wrote {}/comparison.md, comparison.svg, comparison.parquet",
+        methods.len(),
+        out.display()
+    );
+    Ok(())
+}
+
 pub fn simulate(path: &Path, set: &[String], trace: Option<&Path>, json: bool) -> anyhow::Result<()> {
     let study = load_study(path, set)?;
     let fit = gear_fit(&study)?;
@@ -164,12 +207,12 @@ pub fn simulate(path: &Path, set: &[String], trace: Option<&Path>, json: bool) -
             m.insert(k.clone(), n);
         }
         m.insert("status".into(), outputs.status.as_str().into());
-        println!("{}", serde_json::Value::Object(m));
+        out!("{}", serde_json::Value::Object(m));
         return Ok(());
     }
     let title = if study.title.is_empty() { String::new() } else { format!(" ({})", study.title) };
-    println!("study: {}{title}", study.file);
-    println!(
+    out!("study: {}{title}", study.file);
+    out!(
         "impact speed {:.3} km/h; draft-gear loop at {:.3} km/h (tested {:.1}-{:.1} km/h); \
          fit residual <= {:.4} % of loop peak force",
         (study.striking_car.speed_m_s - study.struck_car.speed_m_s) / KMH,
@@ -179,18 +222,18 @@ pub fn simulate(path: &Path, set: &[String], trace: Option<&Path>, json: bool) -
         100.0 * fit.worst_relative_residual()
     );
     if outputs.loop_speed_extrapolated {
-        println!(
+        out!(
             "note: the impact speed lies outside the tested loops; the nearest tested loop was used (extrapolated)"
         );
     }
     if outputs.gear_solid {
-        println!("note: a draft gear closed past its solid travel; the solid stiffness carried the rest (gear_solid)");
+        out!("note: a draft gear closed past its solid travel; the solid stiffness carried the rest (gear_solid)");
     }
     let width = cols.iter().map(|(k, _)| k.len()).max().unwrap_or(6);
     for (k, v) in &cols {
-        println!("{k:<width$}  {v:.6e}");
+        out!("{k:<width$}  {v:.6e}");
     }
-    println!("{:<width$}  {}", "status", outputs.status.as_str());
+    out!("{:<width$}  {}", "status", outputs.status.as_str());
     Ok(())
 }
 
@@ -198,8 +241,8 @@ pub fn paper(out: &Path, studies: &Path) -> anyhow::Result<()> {
     let cases = paper::load_cases(studies)?;
     let rows = paper::run(&cases)?;
     paper::write_outputs(out, &cases, &rows)?;
-    print!("{}", paper::markdown(&rows));
-    println!(
+    out_raw!("{}", paper::markdown(&rows));
+    out!(
         "wrote {}: paper_cases.csv, paper_cases.parquet, paper_cases.md, gear_fit_residuals.csv, figure6-9 SVGs",
         out.display()
     );
@@ -212,11 +255,11 @@ pub fn params(path: &Path, set: &[String], json: bool) -> anyhow::Result<()> {
     if json {
         let v: Vec<serde_json::Value> =
             params.iter().map(|p| serde_json::json!({ "name": p.name, "value": p.value, "unit": p.unit })).collect();
-        println!("{}", serde_json::Value::Array(v));
+        out!("{}", serde_json::Value::Array(v));
     } else {
         let width = params.iter().map(|p| p.name.len()).max().unwrap_or(4);
         for p in &params {
-            println!("{:<width$}  {:<14}  {}", p.name, format!("{}", p.value), p.unit);
+            out!("{:<width$}  {:<14}  {}", p.name, format!("{}", p.value), p.unit);
         }
     }
     Ok(())
@@ -280,14 +323,14 @@ pub fn convergence(
     let fit = gear_fit(&study)?;
     let steps: Vec<f64> = DEFAULT_STEPS_S.iter().copied().filter(|&h| h > reference_step_s).collect();
     let (reference, results) = study_steps(&study, &fit, reference_step_s, &steps);
-    println!(
+    out!(
         "reference h = {reference_step_s:e} s: status {}, slips {:?} m",
         reference.status.as_str(),
         reference.slip_lading_m
     );
-    println!("{:>10}  {:>16}  {:>12}  status", "step_s", "max_slip_err_mm", "steps");
+    out!("{:>10}  {:>16}  {:>12}  status", "step_s", "max_slip_err_mm", "steps");
     for r in &results {
-        println!(
+        out!(
             "{:>10.2e}  {:>16.6}  {:>12}  {}",
             r.step_s,
             1e3 * r.max_slip_error_m,
@@ -297,10 +340,10 @@ pub fn convergence(
     }
     match largest_good_step(&results, tolerance_mm * 1e-3) {
         Some(h) => {
-            println!("largest h with every slip within {tolerance_mm} mm of the reference: {h:e} s")
+            out!("largest h with every slip within {tolerance_mm} mm of the reference: {h:e} s")
         }
         None => {
-            println!("no step tried keeps every slip within {tolerance_mm} mm of the reference")
+            out!("no step tried keeps every slip within {tolerance_mm} mm of the reference")
         }
     }
     if let Some(file) = out {

@@ -26,6 +26,18 @@ pub enum InputError {
     BadRow { file: String, row: usize, column: String, value: String, reason: String },
     #[error("{file}: {reason}")]
     BadTable { file: String, reason: String },
+    #[error("{file}: the case table is empty (no columns or no rows)")]
+    EmptyCases { file: String },
+    #[error("{file}: unknown column `{column}`: not a parameter of {study} (see `railimpact params`)")]
+    UnknownColumn { file: String, column: String, study: String },
+    #[error("{file}: column `{column}` appears twice")]
+    DuplicateColumn { file: String, column: String },
+    #[error("{file}: column `{column}` has {rows} rows, expected {expected}")]
+    RaggedColumn { file: String, column: String, rows: usize, expected: usize },
+    #[error("{file}: no parameter is random: give the uncertain ones as distributions, e.g. speed_kmh = {{ dist = \"uniform\", min = 5.0, max = 8.0 }}")]
+    NoRandomInputs { file: String },
+    #[error("{file}: {source}")]
+    Design { file: String, source: crate::sampling::design::DesignError },
     #[error("{file}: key `{key}` {reason}")]
     BadDistribution { file: String, key: String, reason: String },
     #[error("{arg}: {reason}")]
@@ -43,6 +55,10 @@ pub enum Error {
     Io { path: PathBuf, source: std::io::Error },
     #[error("{path}: {reason}")]
     Output { path: PathBuf, reason: String },
+    #[error("{path}: {source}")]
+    Parquet { path: PathBuf, source: parquet::errors::ParquetError },
+    #[error("{path}: drawing failed: {source}")]
+    Plot { path: PathBuf, source: Box<dyn std::error::Error + Send + Sync> },
     #[error("cannot start {threads} worker threads: {source}")]
     ThreadPool { threads: usize, source: rayon::ThreadPoolBuildError },
 }

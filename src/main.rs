@@ -140,6 +140,18 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Compare the runs of several securement methods: exceedance probabilities with intervals,
+    /// peak restraint forces, broken lashings (comparison.md, comparison.svg, comparison.parquet).
+    Compare {
+        /// The run folders, one per method.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// The quantity compared.
+        #[arg(long, default_value = "slip_lading_1_m")]
+        quantity: String,
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Step-size study: slip error against h, measured against a fine reference run.
     Convergence {
         study: PathBuf,
@@ -168,6 +180,7 @@ fn main() -> ExitCode {
         }
         Command::Run { common, shard, target_cov } => commands::run(&common, shard.as_deref(), target_cov),
         Command::Merge { dirs, out } => commands::merge(&dirs, &out),
+        Command::Compare { dirs, quantity, out } => commands::compare(&dirs, &quantity, &out),
         Command::Sensitivity { common, bootstrap } => commands::sensitivity(&common, bootstrap),
         Command::Convergence { study, set, reference_step_s, tolerance_mm, out } => {
             commands::convergence(&study, &set, reference_step_s, tolerance_mm, out.as_deref())

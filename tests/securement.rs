@@ -209,7 +209,7 @@ fn a_slow_undamped_oscillation_does_not_end_ok() {
         "{}\n",
         study_text("securement_friction.toml")
             .replace("mu = { dist = \"lognormal\", mean = 0.2, cov = 0.15 }", "mu = 0.0\nk_n_per_m = 100.0")
-            .replace("t_end_s = 6.0", "t_end_s = 100.0")
+            .replace("t_end_s = 15.0", "t_end_s = 100.0")
     );
     let s = study_from(&text, &["striking_car.speed_kmh=6", "solver.step_s=1e-4"]);
     let o = run(&s);

@@ -75,6 +75,35 @@ pub struct McRun {
     pub cases: Table,
     pub exceedance: Vec<ExceedanceRow>,
     pub fragility: Vec<FragilityRow>,
+    /// How many cases rest on extrapolation, and how many lashings broke.
+    pub flags: Flags,
+}
+
+/// Counts of the cases whose result rests on extrapolation, or in which an element broke.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Flags {
+    /// Cases whose impact speed lies outside the tested loops (`loop_speed_extrapolated`).
+    pub loop_speed_extrapolated: u64,
+    /// Cases in which a gear closed past its solid travel (`gear_solid`).
+    pub gear_solid: u64,
+    /// Per breakable element (`broken_<NAME>` column), the cases in which it broke.
+    pub broken: Vec<(String, u64)>,
+}
+
+impl Flags {
+    /// Counts the 0/1 flag columns of a case table.
+    pub fn of(cases: &Table) -> Flags {
+        let count = |name: &str| cases.f64_column(name).map_or(0, |v| v.iter().filter(|x| **x > 0.5).count() as u64);
+        Flags {
+            loop_speed_extrapolated: count("loop_speed_extrapolated"),
+            gear_solid: count("gear_solid"),
+            broken: cases
+                .names
+                .iter()
+                .filter_map(|n| n.strip_prefix("broken_").map(|e| (e.to_string(), count(n))))
+                .collect(),
+        }
+    }
 }
 
 /// The quantities reported: each lading's slip to the car, each stacked lading's slip on the one
@@ -89,6 +118,8 @@ pub fn quantities(study: &Study, extra: &[(String, f64)]) -> Result<Vec<(String,
         }
     }
     q.push(("peak_coupler_force_n".into(), vec![]));
+    // The peak force of every lashing and blocking: what the restraint must carry.
+    q.extend(outputs.iter().filter(|n| n.starts_with("peak_force_")).map(|n| (n.clone(), vec![])));
     let given = study.thresholds.iter().flat_map(|(n, v)| v.iter().map(move |x| (n.clone(), *x, true)));
     let cli = extra.iter().map(|(n, x)| (n.clone(), *x, false));
     for (name, value, in_file) in given.chain(cli) {
@@ -127,7 +158,7 @@ pub fn output_names(study: &Study) -> Vec<String> {
 pub fn run(study: &Study, opts: &McOptions, progress: &(dyn Fn(usize) + Sync)) -> Result<McRun> {
     let bad = |reason: String| -> Error { InputError::BadTable { file: study.file.clone(), reason }.into() };
     if study.random.is_empty() {
-        return Err(bad("no parameter is random: give one as a distribution, e.g. speed_kmh = { dist = \"uniform\", min = 5.0, max = 8.0 }".into()));
+        return Err(InputError::NoRandomInputs { file: study.file.clone() }.into());
     }
     if opts.samples == 0 {
         return Err(InputError::BadArgument { arg: "--samples 0".into(), reason: "must be >= 1".into() }.into());
@@ -269,7 +300,8 @@ pub fn analyse(facts: RunFacts, cases: Table) -> McRun {
         exceedance.extend(exceedance_rows(q, &th, &values, &ok, facts.level));
         fragility.extend(fragility_rows(q, &th, &values, &ok, &speeds, &edges, facts.level));
     }
-    McRun { facts, cases, exceedance, fragility }
+    let flags = Flags::of(&cases);
+    McRun { facts, cases, exceedance, fragility, flags }
 }
 
 /// `exceedance.parquet`'s table.

@@ -1,8 +1,10 @@
 //! The analyses: each combines the study, sampling, kernel, statistics and output layers through
 //! the one evaluation pipeline ([`pipeline`]). Monte Carlo runs and their shards ([`mc`], with
 //! its summary in [`report`]), sensitivity reports ([`sensitivity`]), the step-size study
-//! ([`convergence`]) and the seed paper's cases ([`paper`]).
+//! ([`convergence`]), the seed paper's cases ([`paper`]) and side-by-side comparisons of runs
+//! ([`compare`]).
 
+pub mod compare;
 pub mod convergence;
 pub mod mc;
 pub mod paper;

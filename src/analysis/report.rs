@@ -124,6 +124,17 @@ pub fn write_summary(dir: &Path, run: &McRun) -> Result<()> {
         f.shard.map_or(String::new(), |(k, m)| format!(", shard {k}/{m}"))
     );
     let _ = writeln!(s, "| cases not ok | {failed} (counted in `n_failed`, excluded from the probabilities) |");
+    let fl = &run.flags;
+    let _ = writeln!(
+        s,
+        "| cases outside the tested loops | {} (`loop_speed_extrapolated`: the nearest tested loop was used) |",
+        fl.loop_speed_extrapolated
+    );
+    let _ = writeln!(s, "| cases with a gear closed solid | {} (`gear_solid`: past the solid travel) |", fl.gear_solid);
+    for (e, k) in &fl.broken {
+        let _ =
+            writeln!(s, "| cases in which `{e}` broke | {k} of {n} ({:.2} %) |", 100.0 * *k as f64 / n.max(1) as f64);
+    }
     let _ = writeln!(s, "| sampling | {} |", f.sampling);
     let _ = writeln!(s, "| RK4 step h | {} s |", f.step_s);
     let _ = writeln!(s, "| friction switching speed v0 | {} m/s |", f.friction_switching_speed_m_s);

@@ -68,7 +68,7 @@ pub fn run(study: &Study, opts: &SensOptions, progress: &(dyn Fn(usize) + Sync))
         InputError::BadTable { file: study.file.clone(), reason: reason.into() }.into()
     };
     if study.random.is_empty() {
-        return Err(bad("no parameter is random: give the uncertain ones as distributions"));
+        return Err(InputError::NoRandomInputs { file: study.file.clone() }.into());
     }
     if !study.sampling.correlations.is_empty() {
         return Err(bad("sampling.correlation: Sobol' indices assume independent inputs; remove the correlations for a sensitivity run"));

@@ -5,12 +5,18 @@ use crate::error::{Error, Result};
 use plotters::prelude::*;
 use std::path::Path;
 
+/// What drawing can fail with (plotters' own errors, kept as the source).
+type DrawError = Box<dyn std::error::Error + Send + Sync>;
+
 /// How a series is drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Style {
     Line,
     Points,
     LinePoints,
+    /// Vertical error bars: the points come in pairs `(x, low), (x, high)`; drawn in the colour
+    /// of the series before it, with no legend entry of their own.
+    Intervals,
 }
 
 /// One named series of `(x, y)` points.
@@ -60,14 +66,13 @@ pub fn write_svg(path: &Path, panels: &[Panel], cols: usize) -> Result<()> {
     let rows = panels.len().div_ceil(cols);
     let (w, h) = (520 * cols as u32, 380 * rows as u32);
     let mut svg = String::new();
-    draw(&mut svg, (w, h), panels, rows, cols)
-        .map_err(|e| Error::Output { path: path.to_path_buf(), reason: format!("drawing failed: {e}") })?;
+    draw(&mut svg, (w, h), panels, rows, cols).map_err(|source| Error::Plot { path: path.to_path_buf(), source })?;
     write_atomic(path, svg.as_bytes())
 }
 
-fn draw(svg: &mut String, size: (u32, u32), panels: &[Panel], rows: usize, cols: usize) -> Result<(), String> {
+fn draw(svg: &mut String, size: (u32, u32), panels: &[Panel], rows: usize, cols: usize) -> Result<(), DrawError> {
     let root = SVGBackend::with_string(svg, size).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    root.fill(&WHITE)?;
     let areas = root.split_evenly((rows, cols));
     for (panel, area) in panels.iter().zip(areas.iter()) {
         let xs = panel.series.iter().flat_map(|s| s.points.iter().map(|p| p.0));
@@ -79,23 +84,32 @@ fn draw(svg: &mut String, size: (u32, u32), panels: &[Panel], rows: usize, cols:
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(64)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(|e| e.to_string())?;
-        chart.configure_mesh().x_desc(&panel.x_label).y_desc(&panel.y_label).draw().map_err(|e| e.to_string())?;
-        for (i, s) in panel.series.iter().enumerate() {
-            let color = PALETTE[i % PALETTE.len()];
+            .build_cartesian_2d(x0..x1, y0..y1)?;
+        chart.configure_mesh().x_desc(&panel.x_label).y_desc(&panel.y_label).draw()?;
+        let mut colour_index = 0;
+        for s in &panel.series {
+            if s.style == Style::Intervals {
+                let color = PALETTE[(colour_index + PALETTE.len() - 1) % PALETTE.len()];
+                for pair in s.points.chunks_exact(2) {
+                    let (x, lo, hi) = (pair[0].0, pair[0].1, pair[1].1);
+                    chart.draw_series(std::iter::once(PathElement::new(
+                        vec![(x, lo), (x, hi)],
+                        color.stroke_width(1),
+                    )))?;
+                }
+                continue;
+            }
+            let color = PALETTE[colour_index % PALETTE.len()];
+            colour_index += 1;
             let pts = s.points.clone();
             if matches!(s.style, Style::Line | Style::LinePoints) {
                 chart
-                    .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
-                    .map_err(|e| e.to_string())?
+                    .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))?
                     .label(&s.name)
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2)));
             }
             if matches!(s.style, Style::Points | Style::LinePoints) {
-                let series = chart
-                    .draw_series(pts.into_iter().map(|p| Circle::new(p, 3, color.filled())))
-                    .map_err(|e| e.to_string())?;
+                let series = chart.draw_series(pts.into_iter().map(|p| Circle::new(p, 3, color.filled())))?;
                 if s.style == Style::Points {
                     series.label(&s.name).legend(move |(x, y)| Circle::new((x + 8, y), 3, color.filled()));
                 }
@@ -106,10 +120,9 @@ fn draw(svg: &mut String, size: (u32, u32), panels: &[Panel], rows: usize, cols:
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .position(SeriesLabelPosition::UpperLeft)
-            .draw()
-            .map_err(|e| e.to_string())?;
+            .draw()?;
     }
-    root.present().map_err(|e| e.to_string())?;
+    root.present()?;
     Ok(())
 }
 
@@ -126,14 +139,13 @@ pub struct BarPanel {
 pub fn write_bars(path: &Path, panels: &[BarPanel]) -> Result<()> {
     let mut svg = String::new();
     let size = (900, 320 * panels.len().max(1) as u32);
-    draw_bars(&mut svg, size, panels)
-        .map_err(|e| Error::Output { path: path.to_path_buf(), reason: format!("drawing failed: {e}") })?;
+    draw_bars(&mut svg, size, panels).map_err(|source| Error::Plot { path: path.to_path_buf(), source })?;
     write_atomic(path, svg.as_bytes())
 }
 
-fn draw_bars(svg: &mut String, size: (u32, u32), panels: &[BarPanel]) -> Result<(), String> {
+fn draw_bars(svg: &mut String, size: (u32, u32), panels: &[BarPanel]) -> Result<(), DrawError> {
     let root = SVGBackend::with_string(svg, size).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    root.fill(&WHITE)?;
     let areas = root.split_evenly((panels.len().max(1), 1));
     for (panel, area) in panels.iter().zip(areas.iter()) {
         let n = panel.categories.len().max(1);
@@ -145,8 +157,7 @@ fn draw_bars(svg: &mut String, size: (u32, u32), panels: &[BarPanel]) -> Result<
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(56)
-            .build_cartesian_2d(-0.5..(n as f64 - 0.5), bottom..top)
-            .map_err(|e| e.to_string())?;
+            .build_cartesian_2d(-0.5..(n as f64 - 0.5), bottom..top)?;
         chart
             .configure_mesh()
             .x_labels(n)
@@ -160,8 +171,7 @@ fn draw_bars(svg: &mut String, size: (u32, u32), panels: &[BarPanel]) -> Result<
             })
             .y_desc(&panel.y_label)
             .disable_x_mesh()
-            .draw()
-            .map_err(|e| e.to_string())?;
+            .draw()?;
         let k = panel.series.len().max(1) as f64;
         let width = 0.8 / k;
         for (s, (name, values)) in panel.series.iter().enumerate() {
@@ -171,8 +181,7 @@ fn draw_bars(svg: &mut String, size: (u32, u32), panels: &[BarPanel]) -> Result<
                 .draw_series(values.iter().enumerate().map(|(i, &v)| {
                     let x = i as f64 + x0;
                     Rectangle::new([(x, 0.0), (x + width * 0.9, v)], color.filled())
-                }))
-                .map_err(|e| e.to_string())?
+                }))?
                 .label(name)
                 .legend(move |(x, y)| Rectangle::new([(x, y - 4), (x + 12, y + 4)], color.filled()));
         }
@@ -181,9 +190,8 @@ fn draw_bars(svg: &mut String, size: (u32, u32), panels: &[BarPanel]) -> Result<
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(|e| e.to_string())?;
+            .draw()?;
     }
-    root.present().map_err(|e| e.to_string())?;
+    root.present()?;
     Ok(())
 }

@@ -147,7 +147,7 @@ pub fn to_parquet(t: &Table) -> Result<Vec<u8>, parquet::errors::ParquetError> {
 pub fn write_table(path: &Path, t: &Table) -> Result<()> {
     let is_parquet = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("parquet"));
     let bytes = if is_parquet {
-        to_parquet(t).map_err(|e| Error::Output { path: path.to_path_buf(), reason: e.to_string() })?
+        to_parquet(t).map_err(|source| Error::Parquet { path: path.to_path_buf(), source })?
     } else {
         to_csv(t).into_bytes()
     };
@@ -184,12 +184,13 @@ pub fn read_parquet(path: &Path) -> Result<Table> {
     use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
     let fail = |reason: String| Error::Output { path: path.to_path_buf(), reason };
     let f = std::fs::File::open(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
-    let reader = ParquetRecordBatchReaderBuilder::try_new(f).map_err(|e| fail(e.to_string()))?;
+    let parquet = |source| Error::Parquet { path: path.to_path_buf(), source };
+    let reader = ParquetRecordBatchReaderBuilder::try_new(f).map_err(parquet)?;
     let names: Vec<String> = reader.schema().fields().iter().map(|f| f.name().clone()).collect();
     let mut t = Table::default();
     let mut columns: Vec<Option<Column>> = vec![None; names.len()];
-    for batch in reader.build().map_err(|e| fail(e.to_string()))? {
-        let batch = batch.map_err(|e| fail(e.to_string()))?;
+    for batch in reader.build().map_err(parquet)? {
+        let batch = batch.map_err(|e| Error::Parquet { path: path.to_path_buf(), source: e.into() })?;
         for (c, col) in batch.columns().iter().enumerate() {
             let any = col.as_any();
             let part = if let Some(a) = any.downcast_ref::<Float64Array>() {

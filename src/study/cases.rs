@@ -23,28 +23,31 @@ impl CaseTable {
     /// Checks names against the study and every value against its range; `file` names the
     /// table in errors, whose rows count from 1 after the header.
     pub fn new(study: &Study, names: Vec<String>, columns: Vec<Vec<f64>>, file: &str) -> Result<Self, InputError> {
-        let bad_table = |reason: String| InputError::BadTable { file: file.to_string(), reason };
         let rows = columns.first().map_or(0, Vec::len);
         if names.is_empty() || rows == 0 {
-            return Err(bad_table("the case table is empty (no columns or no rows)".into()));
+            return Err(InputError::EmptyCases { file: file.to_string() });
         }
         let mut ids = Vec::with_capacity(names.len());
         for (c, name) in names.iter().enumerate() {
-            let id = study.param_id(name).ok_or_else(|| {
-                bad_table(format!(
-                    "unknown column `{name}`: not a parameter of {} (see `railimpact params`)",
-                    study.file
-                ))
+            let id = study.param_id(name).ok_or_else(|| InputError::UnknownColumn {
+                file: file.to_string(),
+                column: name.clone(),
+                study: study.file.clone(),
             })?;
             if ids.contains(&id) || names[..c].contains(name) {
-                return Err(bad_table(format!("column `{name}` appears twice")));
+                return Err(InputError::DuplicateColumn { file: file.to_string(), column: name.clone() });
             }
             ids.push(id);
         }
         let mut probe = study.clone();
         for (c, col) in columns.iter().enumerate() {
             if col.len() != rows {
-                return Err(bad_table(format!("column `{}` has {} rows, expected {rows}", names[c], col.len())));
+                return Err(InputError::RaggedColumn {
+                    file: file.to_string(),
+                    column: names[c].clone(),
+                    rows: col.len(),
+                    expected: rows,
+                });
             }
             for (i, &v) in col.iter().enumerate() {
                 probe.set_param(ids[c], v).map_err(|reason| InputError::BadRow {

@@ -109,7 +109,7 @@ impl Study {
         let dists = self.random.iter().map(|r| r.dist.clone()).collect();
         let s = &self.sampling;
         Design::new(names, dists, s.latin_hypercube, &s.correlations, seed, n)
-            .map_err(|e| InputError::BadTable { file: self.file.clone(), reason: e.to_string() })
+            .map_err(|source| InputError::Design { file: self.file.clone(), source })
     }
 }
 

@@ -1,0 +1,198 @@
+//! Comparing the Monte Carlo runs of several securement methods side by side.
+//!
+//! In: the output folders of `railimpact run` (one per method, same quantity of interest). Out:
+//! `comparison.md` (per method: the exceedance probability of the quantity at each of its
+//! thresholds with its Clopper–Pearson interval, the cases not ok and on extrapolation, the
+//! peak restraint force of each lashing or blocking over the ok cases, and how often each
+//! breakable lashing broke), `comparison.svg` (the probabilities with their intervals against
+//! the threshold, one line per method) and `comparison.parquet` (the probability rows).
+
+use super::mc::{exceedance_table, Flags, RunFacts};
+use super::pipeline::ok_rows;
+use crate::error::{Error, InputError, Result};
+use crate::io::plot::{write_svg, Panel, Series, Style};
+use crate::io::table::read_parquet;
+use crate::io::{write_atomic, write_table, Column, Table};
+use crate::stats::ExceedanceRow;
+use std::fmt::Write;
+use std::path::Path;
+
+/// One method's run as the comparison reads it.
+#[derive(Debug, Clone)]
+pub struct Method {
+    pub dir: String,
+    pub title: String,
+    pub cases: usize,
+    pub not_ok: usize,
+    pub flags: Flags,
+    /// The exceedance rows of the quantity.
+    pub rows: Vec<ExceedanceRow>,
+    /// Per `peak_force_<NAME>_n` column: name, median, 99th percentile and largest value (N).
+    pub peak_forces: Vec<(String, f64, f64, f64)>,
+}
+
+fn column<'a>(t: &'a Table, name: &str, dir: &Path) -> Result<&'a Column> {
+    t.column(name).ok_or_else(|| {
+        Error::from(InputError::BadTable { file: dir.display().to_string(), reason: format!("no column `{name}`") })
+    })
+}
+
+/// Reads the run in `dir`, for `quantity`.
+pub fn read_method(dir: &Path, quantity: &str) -> Result<Method> {
+    let json = dir.join("run.json");
+    let text = std::fs::read_to_string(&json)
+        .map_err(|e| InputError::Unreadable { file: json.display().to_string(), reason: e.to_string() })?;
+    let facts: RunFacts = serde_json::from_str(&text)
+        .map_err(|e| InputError::BadTable { file: json.display().to_string(), reason: e.to_string() })?;
+    let exc = read_parquet(&dir.join("exceedance.parquet"))?;
+    let (Column::Str(q), Some(th), Some(k), Some(n), Some(nf), Some(p), Some(lo), Some(hi)) = (
+        column(&exc, "quantity", dir)?,
+        exc.f64_column("threshold"),
+        exc.f64_column("exceed_count"),
+        exc.f64_column("n"),
+        exc.f64_column("n_failed"),
+        exc.f64_column("probability"),
+        exc.f64_column("ci_low"),
+        exc.f64_column("ci_high"),
+    ) else {
+        return Err(InputError::BadTable {
+            file: dir.display().to_string(),
+            reason: "exceedance.parquet lacks its columns".into(),
+        }
+        .into());
+    };
+    let rows: Vec<_> = (0..q.len())
+        .filter(|&i| q[i] == quantity)
+        .map(|i| ExceedanceRow {
+            quantity: quantity.to_string(),
+            threshold: th[i],
+            n: n[i] as u64,
+            n_failed: nf[i] as u64,
+            exceed_count: k[i] as u64,
+            probability: p[i],
+            ci_low: lo[i],
+            ci_high: hi[i],
+        })
+        .collect();
+    if rows.is_empty() {
+        return Err(InputError::BadArgument {
+            arg: format!("--quantity {quantity}"),
+            reason: format!("{} has no exceedance rows for it", dir.display()),
+        }
+        .into());
+    }
+    let cases = read_parquet(&dir.join("cases.parquet"))?;
+    let ok = ok_rows(&cases);
+    let peak_forces = cases
+        .names
+        .iter()
+        .filter(|n| n.starts_with("peak_force_"))
+        .map(|name| {
+            let mut v: Vec<f64> = cases
+                .f64_column(name)
+                .unwrap_or_default()
+                .into_iter()
+                .zip(&ok)
+                .filter(|(_, o)| **o)
+                .map(|(x, _)| x)
+                .collect();
+            v.sort_by(f64::total_cmp);
+            let at = |p: f64| v.get(((v.len().max(1) - 1) as f64 * p).round() as usize).copied().unwrap_or(f64::NAN);
+            let element = name.trim_start_matches("peak_force_").trim_end_matches("_n").to_string();
+            (element, at(0.5), at(0.99), v.last().copied().unwrap_or(f64::NAN))
+        })
+        .collect();
+    Ok(Method {
+        dir: dir.display().to_string(),
+        title: facts.title,
+        cases: cases.rows(),
+        not_ok: ok.iter().filter(|o| !**o).count(),
+        flags: Flags::of(&cases),
+        rows,
+        peak_forces,
+    })
+}
+
+/// Writes `comparison.md`, `comparison.svg` and `comparison.parquet` into `out`.
+pub fn write_comparison(out: &Path, methods: &[Method], quantity: &str, command: &str) -> Result<()> {
+    let mut s = String::new();
+    let _ = writeln!(s, "# Securement methods compared: P({quantity} > limit)\n");
+    let _ = writeln!(s, "From `{command}`.\n");
+    let limits: Vec<f64> = methods[0].rows.iter().map(|r| r.threshold).collect();
+    let _ = write!(s, "| method | cases (not ok) |");
+    for l in &limits {
+        let _ = write!(s, " P(> {l} m) [95 % interval] |");
+    }
+    let _ = writeln!(s, "\n|---|---|{}", "---|".repeat(limits.len()));
+    for m in methods {
+        let _ = write!(s, "| {} | {} ({}) |", m.title, m.cases, m.not_ok);
+        for l in &limits {
+            match m.rows.iter().find(|r| r.threshold == *l) {
+                Some(r) => {
+                    let n_ok = r.n - r.n_failed;
+                    let _ = write!(
+                        s,
+                        " {:.4} [{:.4}, {:.4}] ({}/{n_ok}) |",
+                        r.probability, r.ci_low, r.ci_high, r.exceed_count
+                    );
+                }
+                None => s.push_str(" – |"),
+            }
+        }
+        s.push('\n');
+    }
+    let _ = writeln!(s, "\n## Restraint forces and breaks (ok cases)\n");
+    let _ = writeln!(
+        s,
+        "| method | element | median peak force | 99th percentile | largest | broke in |\n|---|---|---|---|---|---|"
+    );
+    for m in methods {
+        for (e, med, p99, max) in &m.peak_forces {
+            let broke = m.flags.broken.iter().find(|(b, _)| b == e).map_or("–".to_string(), |(_, k)| {
+                format!("{k} of {} cases ({:.2} %)", m.cases, 100.0 * *k as f64 / m.cases.max(1) as f64)
+            });
+            let _ = writeln!(
+                s,
+                "| {} | `{e}` | {:.0} kN | {:.0} kN | {:.0} kN | {broke} |",
+                m.title,
+                med / 1e3,
+                p99 / 1e3,
+                max / 1e3
+            );
+        }
+    }
+    let _ =
+        writeln!(s, "\n## Extrapolation\n\n| method | outside the tested loops | gear closed solid |\n|---|---|---|");
+    for m in methods {
+        let _ = writeln!(s, "| {} | {} | {} |", m.title, m.flags.loop_speed_extrapolated, m.flags.gear_solid);
+    }
+    let _ = writeln!(s, "\nCases outside the tested loops used the nearest tested loop (5 or 8 km/h): their slips rest on that extrapolation.\n\n![comparison](comparison.svg)");
+    write_atomic(&out.join("comparison.md"), s.as_bytes())?;
+    let mut series = Vec::new();
+    let width = limits.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min).min(1.0);
+    for (i, m) in methods.iter().enumerate() {
+        let dx = width * 0.04 * (i as f64 - (methods.len() as f64 - 1.0) / 2.0);
+        series.push(Series {
+            name: m.title.clone(),
+            points: m.rows.iter().map(|r| (r.threshold + dx, r.probability)).collect(),
+            style: Style::LinePoints,
+        });
+        let bars = m.rows.iter().flat_map(|r| [(r.threshold + dx, r.ci_low), (r.threshold + dx, r.ci_high)]).collect();
+        series.push(Series { name: String::new(), points: bars, style: Style::Intervals });
+    }
+    let panel = Panel {
+        title: format!("P({quantity} > limit), 95 % Clopper-Pearson intervals"),
+        x_label: format!("limit on {quantity}"),
+        y_label: "probability per coupling".into(),
+        series,
+    };
+    write_svg(&out.join("comparison.svg"), &[panel], 1)?;
+    let rows: Vec<ExceedanceRow> = methods.iter().flat_map(|m| m.rows.iter().cloned()).collect();
+    let mut t = exceedance_table(&rows);
+    let label = |f: &dyn Fn(&Method) -> String| methods.iter().flat_map(|m| m.rows.iter().map(move |_| f(m))).collect();
+    t.names.insert(0, "method".into());
+    t.columns.insert(0, Column::Str(label(&|m| m.title.clone())));
+    t.names.insert(1, "run".into());
+    t.columns.insert(1, Column::Str(label(&|m| m.dir.clone())));
+    write_table(&out.join("comparison.parquet"), &t)
+}
