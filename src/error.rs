@@ -36,6 +36,10 @@ pub enum InputError {
     RaggedColumn { file: String, column: String, rows: usize, expected: usize },
     #[error("{file}: no parameter is random: give the uncertain ones as distributions, e.g. speed_kmh = {{ dist = \"uniform\", min = 5.0, max = 8.0 }}")]
     NoRandomInputs { file: String },
+    #[error("{shard}: {reason}")]
+    BadShard { shard: String, reason: String },
+    #[error("{shard}: belongs to another run: its {what} differs from {first}'s")]
+    ShardMismatch { shard: String, what: &'static str, first: String },
     #[error("{file}: {source}")]
     Design { file: String, source: crate::sampling::design::DesignError },
     #[error("{file}: key `{key}` {reason}")]

@@ -66,6 +66,12 @@ pub struct RunFacts {
     pub target_cov: Option<f64>,
     pub wall_time_s: f64,
     pub case_steps: u64,
+    /// [`Study::model_digest`] of the resolved study: shards of one run share it.
+    #[serde(default)]
+    pub model_digest: String,
+    /// Digest of the `cases.parquet` bytes written beside this file.
+    #[serde(default)]
+    pub cases_digest: String,
 }
 
 /// A finished run.
@@ -153,6 +159,36 @@ pub fn output_names(study: &Study) -> Vec<String> {
     CaseOutputs::column_names(&topology(study))
 }
 
+/// Case ids `[first, end)` of shard `k` of `m` (1-based) of a run of `n` cases.
+pub fn shard_range(n: u64, shard: Option<(usize, usize)>) -> (u64, u64) {
+    match shard {
+        Some((k, m)) => {
+            let part = |k: u64| ((k as u128 * n as u128) / m as u128) as u64;
+            (part(k as u64 - 1), part(k as u64))
+        }
+        None => (0, n),
+    }
+}
+
+/// Memory a run may hold for its case table (bytes): beyond it, ask for shards.
+pub const CASE_TABLE_BYTES: u64 = 8 << 30;
+
+/// Refuses a run whose case table could not be held in memory.
+fn check_memory(study: &Study, cases: u64, samples: usize) -> Result<()> {
+    let per_case = 8 * (output_names(study).len() + study.random.len() + 2) as u64 + 32;
+    match cases.checked_mul(per_case) {
+        Some(b) if b <= CASE_TABLE_BYTES => Ok(()),
+        _ => Err(InputError::BadArgument {
+            arg: format!("--samples {samples}"),
+            reason: format!(
+                "{cases} cases of about {per_case} bytes each do not fit the {} GiB a run may hold in memory; split the run with --shard K/M",
+                CASE_TABLE_BYTES >> 30
+            ),
+        }
+        .into()),
+    }
+}
+
 /// Runs the study's Monte Carlo.
 /// `progress(k)` is told after each batch of `k` cases.
 pub fn run(study: &Study, opts: &McOptions, progress: &(dyn Fn(usize) + Sync)) -> Result<McRun> {
@@ -168,14 +204,13 @@ pub fn run(study: &Study, opts: &McOptions, progress: &(dyn Fn(usize) + Sync)) -
             "--target-cov needs plain random sampling and no --shard (the sample size is decided as it runs)".into(),
         ));
     }
+    let n = opts.samples as u64;
+    let (first, end) = shard_range(n, opts.shard);
+    // Latin hypercube permutations span the whole run, whichever shard this is.
+    check_memory(study, if study.sampling.latin_hypercube { n } else { end - first }, opts.samples)?;
     let quantities = quantities(study, &opts.extra_thresholds)?;
     let fit = gear_fit(study)?;
     let design = study.design(opts.seed, opts.samples)?;
-    let n = opts.samples as u64;
-    let (first, end) = match opts.shard {
-        Some((k, m)) => (((k - 1) as u64 * n) / m as u64, (k as u64 * n) / m as u64),
-        None => (0, n),
-    };
     let started = Instant::now();
     let mut cases: Option<Table> = None;
     let mut next = first;
@@ -197,7 +232,11 @@ pub fn run(study: &Study, opts: &McOptions, progress: &(dyn Fn(usize) + Sync)) -
             }
         }
     }
-    let cases = cases.expect("at least one case");
+    // An empty shard (more shards than cases) is valid: its tables have no rows.
+    let cases = match cases {
+        Some(c) => c,
+        None => evaluate_cases(study, &fit, &design, &[], &opts.batch, progress)?,
+    };
     let wall_time_s = started.elapsed().as_secs_f64();
     let case_steps = cases.f64_column("steps").map_or(0, |v| v.iter().sum::<f64>() as u64);
     let last = cases.f64_column("case_id").and_then(|v| v.last().copied()).map_or(first, |v| v as u64 + 1);
@@ -222,6 +261,8 @@ pub fn run(study: &Study, opts: &McOptions, progress: &(dyn Fn(usize) + Sync)) -
         step_s: study.solver.step_s,
         friction_switching_speed_m_s: study.solver.friction_switching_speed_m_s,
         target_cov: opts.target_cov,
+        model_digest: study.model_digest(),
+        cases_digest: String::new(),
         wall_time_s,
         case_steps,
     };
@@ -236,7 +277,7 @@ fn evaluate_cases(
     batch: &BatchOptions,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<Table> {
-    let table = CaseTable::new(study, design.names.clone(), design.columns(ids), "sampled inputs")?;
+    let table = CaseTable::sampled(study, design.names.clone(), design.columns(ids), "sampled inputs")?;
     let ev = evaluate_table(study, fit, &table, batch, progress);
     let leading = vec![
         ("case_id".to_string(), Column::U64(ids.to_vec())),
@@ -280,10 +321,12 @@ fn smallest_probability_cov(cases: &Table, quantities: &[(String, Vec<f64>)], le
     worst
 }
 
-/// Exceedance and fragility rows from a case table (the same for a run and for merged shards).
-pub fn analyse(facts: RunFacts, cases: Table) -> McRun {
-    let ok = ok_rows(&cases);
-    let speeds = cases.f64_column("impact_speed_kmh").unwrap_or_default();
+/// Edges of the fragility bins: every 0.5 km/h over the range the cases cover (impact speeds are
+/// bounded by the study's checks, so this is at most a few hundred bins); none without cases.
+fn speed_bin_edges(speeds: &[f64]) -> Vec<f64> {
+    if speeds.is_empty() {
+        return Vec::new();
+    }
     let (lo, hi) = speeds.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
     let lo = (lo / SPEED_BIN_KMH).floor() * SPEED_BIN_KMH;
     let mut hi = (hi / SPEED_BIN_KMH).ceil() * SPEED_BIN_KMH;
@@ -291,7 +334,14 @@ pub fn analyse(facts: RunFacts, cases: Table) -> McRun {
         hi = lo + SPEED_BIN_KMH;
     }
     let bins = ((hi - lo) / SPEED_BIN_KMH).round() as usize;
-    let edges: Vec<f64> = (0..=bins).map(|i| lo + SPEED_BIN_KMH * i as f64).collect();
+    (0..=bins).map(|i| lo + SPEED_BIN_KMH * i as f64).collect()
+}
+
+/// Exceedance and fragility rows from a case table (the same for a run and for merged shards).
+pub fn analyse(facts: RunFacts, cases: Table) -> McRun {
+    let ok = ok_rows(&cases);
+    let speeds = cases.f64_column("impact_speed_kmh").unwrap_or_default();
+    let edges = speed_bin_edges(&speeds);
     let mut exceedance = Vec::new();
     let mut fragility = Vec::new();
     for (q, explicit) in &facts.quantities {
@@ -333,68 +383,112 @@ pub fn fragility_table(rows: &[FragilityRow]) -> Table {
     t
 }
 
-/// Writes a run's files into `dir` (each atomically).
+/// Writes a run's files into `dir` (each atomically); `run.json` records the digest of the
+/// `cases.parquet` bytes it was written with.
 pub fn write_run(dir: &Path, run: &McRun) -> Result<()> {
+    use crate::io::table::to_parquet;
     use crate::io::write_table;
-    write_table(&dir.join("cases.parquet"), &run.cases)?;
+    let cases_path = dir.join("cases.parquet");
+    let bytes = to_parquet(&run.cases).map_err(|source| Error::Parquet { path: cases_path.clone(), source })?;
+    write_atomic(&cases_path, &bytes)?;
     write_table(&dir.join("exceedance.parquet"), &exceedance_table(&run.exceedance))?;
     write_table(&dir.join("fragility.parquet"), &fragility_table(&run.fragility))?;
-    let json = serde_json::to_string_pretty(&run.facts).expect("facts serialise");
+    let facts = RunFacts { cases_digest: crate::digest::digest(&bytes), ..run.facts.clone() };
+    let json = serde_json::to_string_pretty(&facts).expect("facts serialise");
     write_atomic(&dir.join("run.json"), json.as_bytes())?;
     super::report::write_summary(dir, run)
 }
 
-/// Combines the shard folders of one run into the outputs of the unsharded run.
+/// The first fact in which shard `f` differs from shard `first` of the same run, if any.
+fn differs(f: &RunFacts, first: &RunFacts) -> Option<&'static str> {
+    let checks: [(&'static str, bool); 11] = [
+        (
+            "model digest (the resolved study: parameters, distributions, --set values, curve file, solver settings)",
+            f.model_digest == first.model_digest,
+        ),
+        ("seed", f.seed == first.seed),
+        ("--samples", f.samples == first.samples),
+        ("sampling method", f.sampling == first.sampling),
+        ("random inputs", f.random_inputs == first.random_inputs),
+        ("rank correlations", f.correlations == first.correlations),
+        ("confidence level", f.level == first.level),
+        ("quantities and thresholds", f.quantities == first.quantities),
+        ("step size", f.step_s == first.step_s),
+        ("friction switching speed", f.friction_switching_speed_m_s == first.friction_switching_speed_m_s),
+        ("shard count", f.shard.map(|s| s.1) == first.shard.map(|s| s.1)),
+    ];
+    checks.into_iter().find(|(_, same)| !same).map(|(what, _)| what)
+}
+
+/// Reads shard `d`'s cases and checks them against its `run.json`: the file is the one that run
+/// wrote (digest), and it holds exactly the case ids of the shard's range, once each, in order.
+fn shard_cases(d: &Path, f: &RunFacts) -> Result<Table> {
+    let bad = |reason: String| -> Error { InputError::BadShard { shard: d.display().to_string(), reason }.into() };
+    let path = d.join("cases.parquet");
+    let bytes = std::fs::read(&path).map_err(|source| Error::Io { path: path.clone(), source })?;
+    if crate::digest::digest(&bytes) != f.cases_digest {
+        return Err(bad("cases.parquet is not the file this shard's run.json was written with (another shard's, another run's, or altered)".into()));
+    }
+    let (k, m) = f.shard.expect("checked to be a shard");
+    let (first, end) = shard_range(f.samples as u64, Some((k, m)));
+    if f.case_range != (first, end) {
+        return Err(bad(format!(
+            "run.json gives case ids {:?}, shard {k}/{m} of {} cases is [{first}, {end})",
+            f.case_range, f.samples
+        )));
+    }
+    let t = read_parquet(&path)?;
+    let ids = t.f64_column("case_id").unwrap_or_default();
+    if ids.len() as u64 != end - first || ids.iter().zip(first..).any(|(&i, want)| i != want as f64) {
+        return Err(bad(format!("cases.parquet does not hold case ids {first}..{end} once each ({} rows)", ids.len())));
+    }
+    Ok(t)
+}
+
+/// Combines the shard folders of one run into the outputs of the unsharded run. Every shard must
+/// come from the same resolved study and options, each of `1..=M` must be there once, and each
+/// shard's cases must be the ones its `run.json` describes.
 pub fn merge(dirs: &[&Path]) -> Result<McRun> {
-    let bad = |dir: &Path, reason: String| -> Error {
-        InputError::BadTable { file: dir.display().to_string(), reason }.into()
-    };
+    let name = |d: &Path| d.display().to_string();
     let mut shards: Vec<(RunFacts, &Path)> = Vec::new();
     for &d in dirs {
         let path = d.join("run.json");
         let text = std::fs::read_to_string(&path)
             .map_err(|e| InputError::Unreadable { file: path.display().to_string(), reason: e.to_string() })?;
-        let facts: RunFacts = serde_json::from_str(&text).map_err(|e| bad(d, format!("run.json: {e}")))?;
+        let facts: RunFacts = serde_json::from_str(&text)
+            .map_err(|e| InputError::BadShard { shard: name(d), reason: format!("run.json: {e}") })?;
+        if facts.shard.is_none() {
+            return Err(
+                InputError::BadShard { shard: name(d), reason: "not a shard (run without --shard)".into() }.into()
+            );
+        }
         shards.push((facts, d));
     }
-    let Some((first, _)) = shards.first().cloned() else {
-        return Err(bad(Path::new("merge"), "no shard folders given".into()));
-    };
-    let m = match first.shard {
-        Some((_, m)) => m,
-        None => return Err(bad(shards[0].1, "not a shard (run without --shard)".into())),
-    };
-    let same = |f: &RunFacts| {
-        f.study == first.study
-            && f.seed == first.seed
-            && f.samples == first.samples
-            && f.sampling == first.sampling
-            && f.random_inputs == first.random_inputs
-            && f.correlations == first.correlations
-            && f.level == first.level
-            && f.quantities == first.quantities
-            && f.step_s == first.step_s
-            && f.shard.map(|s| s.1) == Some(m)
+    let Some((first, first_dir)) = shards.first().cloned() else {
+        return Err(InputError::BadArgument { arg: "merge".into(), reason: "no shard folders given".into() }.into());
     };
     for (f, d) in &shards {
-        if !same(f) {
-            return Err(bad(
-                d,
-                "belongs to a different run (study, seed, samples, sampling, thresholds or shard count differ)".into(),
-            ));
+        if let Some(what) = differs(f, &first) {
+            return Err(InputError::ShardMismatch { shard: name(d), what, first: name(first_dir) }.into());
         }
     }
+    let m = first.shard.map_or(0, |s| s.1);
     shards.sort_by_key(|(f, _)| f.shard.map(|s| s.0));
     let ks: Vec<usize> = shards.iter().filter_map(|(f, _)| f.shard.map(|s| s.0)).collect();
     if ks != (1..=m).collect::<Vec<_>>() {
-        return Err(bad(Path::new("merge"), format!("shards {ks:?} given, need each of 1..={m} exactly once")));
+        let missing: Vec<usize> = (1..=m).filter(|k| !ks.contains(k)).collect();
+        return Err(InputError::BadArgument {
+            arg: "merge".into(),
+            reason: format!("shards {ks:?} given, need each of 1..={m} exactly once (missing: {missing:?})"),
+        }
+        .into());
     }
     let mut cases: Option<Table> = None;
-    for (_, d) in &shards {
-        let t = read_parquet(&d.join("cases.parquet"))?;
+    for (f, d) in &shards {
+        let t = shard_cases(d, f)?;
         match &mut cases {
             None => cases = Some(t),
-            Some(all) => all.append(t).map_err(|e| bad(d, e))?,
+            Some(all) => all.append(t).map_err(|reason| InputError::BadShard { shard: name(d), reason })?,
         }
     }
     let facts = RunFacts {
@@ -402,6 +496,7 @@ pub fn merge(dirs: &[&Path]) -> Result<McRun> {
         case_range: (0, first.samples as u64),
         wall_time_s: shards.iter().map(|(f, _)| f.wall_time_s).sum(),
         case_steps: shards.iter().map(|(f, _)| f.case_steps).sum(),
+        cases_digest: String::new(),
         ..first
     };
     Ok(analyse(facts, cases.expect("at least one shard")))

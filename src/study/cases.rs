@@ -23,10 +23,16 @@ impl CaseTable {
     /// Checks names against the study and every value against its range; `file` names the
     /// table in errors, whose rows count from 1 after the header.
     pub fn new(study: &Study, names: Vec<String>, columns: Vec<Vec<f64>>, file: &str) -> Result<Self, InputError> {
-        let rows = columns.first().map_or(0, Vec::len);
-        if names.is_empty() || rows == 0 {
+        if names.is_empty() || columns.first().is_none_or(Vec::is_empty) {
             return Err(InputError::EmptyCases { file: file.to_string() });
         }
+        CaseTable::sampled(study, names, columns, file)
+    }
+
+    /// Like [`CaseTable::new`], but a table of no rows is valid: the cases a sampler drew for an
+    /// empty shard.
+    pub fn sampled(study: &Study, names: Vec<String>, columns: Vec<Vec<f64>>, file: &str) -> Result<Self, InputError> {
+        let rows = columns.first().map_or(0, Vec::len);
         let mut ids = Vec::with_capacity(names.len());
         for (c, name) in names.iter().enumerate() {
             let id = study.param_id(name).ok_or_else(|| InputError::UnknownColumn {

@@ -132,6 +132,17 @@ pub struct Study {
 }
 
 impl Study {
+    /// A digest of everything that decides the cases' results: every parameter and distribution
+    /// after `--set`, the elements, the loops read from the curve file, the solver settings, the
+    /// sampling and the thresholds. The paths the study and the curve file were given by are left
+    /// out, so a shard run from another folder still matches.
+    pub fn model_digest(&self) -> String {
+        let mut s = self.clone();
+        s.file = String::new();
+        s.draft_gear.curves_path = std::path::PathBuf::new();
+        crate::digest::digest(format!("{s:?}").as_bytes())
+    }
+
     /// Name of body `b` as written in the study file.
     pub fn body_name(&self, b: usize) -> &str {
         match b {
