@@ -5,6 +5,9 @@
 //! renders as one line. The binary maps it to exit code 2. [`Error`] adds the failures that are not
 //! the input's fault (a result file that cannot be written).
 
+pub mod problems;
+
+pub use problems::{FileProblem, OutputProblem};
 use std::path::PathBuf;
 
 /// A bad input: a study file, an override, or a draft-gear curve file.
@@ -12,6 +15,8 @@ use std::path::PathBuf;
 pub enum InputError {
     #[error("{file}: cannot read: {reason}")]
     Unreadable { file: String, reason: String },
+    #[error("{file}: {problem}")]
+    File { file: String, problem: FileProblem },
     #[error("{file}: {reason}")]
     Syntax { file: String, reason: String },
     #[error("{file}: missing required key `{key}`")]
@@ -39,8 +44,13 @@ pub enum InputError {
 pub enum Error {
     #[error(transparent)]
     Input(#[from] InputError),
-    #[error("{path}: {source}")]
+    /// Renders the path only: `source` is the error's source, which a chain printer (anyhow's
+    /// `{:#}`) appends once.
+    #[error("{path}")]
     Io { path: PathBuf, source: std::io::Error },
+    /// An output path the user must fix (exit code 2).
+    #[error("{path}: {problem}")]
+    OutputPath { path: PathBuf, problem: OutputProblem },
     #[error("{path}: {reason}")]
     Output { path: PathBuf, reason: String },
 }
@@ -48,7 +58,7 @@ pub enum Error {
 impl Error {
     /// True when the user's input is at fault (exit code 2).
     pub fn is_input(&self) -> bool {
-        matches!(self, Error::Input(_))
+        matches!(self, Error::Input(_) | Error::OutputPath { .. })
     }
 }
 

@@ -13,6 +13,7 @@ pub mod error;
 pub mod fit;
 pub mod io;
 pub mod kernel;
+pub mod limits;
 pub mod mc;
 pub mod model;
 pub mod paper;
@@ -21,5 +22,6 @@ pub mod sampling;
 pub mod sensitivity;
 pub mod stats;
 pub mod study;
+pub mod text;
 
 pub use error::{Error, InputError, Result};

@@ -197,6 +197,8 @@ pub fn read_parquet(path: &Path) -> Result<Table> {
                 Column::U64(a.values().to_vec())
             } else if let Some(a) = any.downcast_ref::<StringArray>() {
                 Column::Str((0..a.len()).map(|i| a.value(i).to_string()).collect())
+            } else if let Some(v) = super::case_file::numeric_values(col.as_ref()) {
+                Column::F64(v)
             } else {
                 return Err(fail(format!("column `{}` has unsupported type {}", names[c], col.data_type())));
             };

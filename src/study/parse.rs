@@ -25,8 +25,8 @@ pub mod defaults {
 /// Reads `path`, applies `overrides` (`NAME=VALUE`, in order) and validates.
 pub fn load_study(path: &Path, overrides: &[String]) -> Result<Study, InputError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| InputError::Unreadable { file: file.clone(), reason: e.to_string() })?;
+    let text = crate::limits::read_text(path, crate::limits::TEXT_FILE_MAX_BYTES)
+        .map_err(|problem| InputError::File { file: file.clone(), problem })?;
     let dir = path.parent().unwrap_or(Path::new("."));
     parse_study(&text, &file, dir, overrides)
 }
@@ -261,12 +261,9 @@ fn read_gear(t: &Reader, dir: &Path) -> Result<DraftGear, InputError> {
         ["curves", "loop_speed_kmh", "solid_travel_mm", "solid_stiffness_n_per_m", "switching_speed_m_s"];
     let curves = t.required_string("curves")?;
     let curves_path = dir.join(curves);
-    if !curves_path.is_file() {
-        return Err(t.bad(
-            "curves",
-            &Value::String(curves.into()),
-            &format!("no such file: {}", curves_path.display()),
-        ));
+    if let Err(problem) = crate::limits::check_input_file(&curves_path, crate::limits::TEXT_FILE_MAX_BYTES) {
+        let reason = format!("{}: {problem}", curves_path.display());
+        return Err(t.bad("curves", &Value::String(curves.into()), &reason));
     }
     let loops = read_curves(&curves_path)?;
     let g = DraftGear {
