@@ -52,6 +52,7 @@ pub fn run(a: &SampleArgs, shard: Option<&str>, target_cov: Option<f64>) -> anyh
     }
     let extra = parse_thresholds(&a.threshold)?;
     let out = a.out.clone().unwrap_or_else(|| default_out(&a.study, "mc"));
+    railimpact::io::check_writable_dir(&out)?;
     let opts = railimpact::mc::McOptions {
         samples: a.samples,
         seed: a.seed,
@@ -83,10 +84,16 @@ fn check_level_and_threads(level: f64, threads: Option<usize>) -> anyhow::Result
     if !(level > 0.0 && level < 1.0) {
         return Err(input_error(&format!("--level {level}"), "must lie in (0, 1)"));
     }
-    if threads == Some(0) {
-        return Err(input_error("--threads 0", "must be >= 1"));
+    check_threads(threads)
+}
+
+fn check_threads(threads: Option<usize>) -> anyhow::Result<()> {
+    use railimpact::limits::MAX_THREADS;
+    match threads {
+        Some(0) => Err(input_error("--threads 0", "must be >= 1")),
+        Some(t) if t > MAX_THREADS => Err(input_error(&format!("--threads {t}"), &format!("must be <= {MAX_THREADS}"))),
+        _ => Ok(()),
     }
-    Ok(())
 }
 
 fn parse_thresholds(args: &[String]) -> anyhow::Result<Vec<(String, f64)>> {
@@ -111,6 +118,10 @@ fn default_out(study: &Path, folder: &str) -> std::path::PathBuf {
 pub fn sensitivity(a: &SampleArgs, bootstrap: usize) -> anyhow::Result<()> {
     let study = load_study(&a.study, &a.set)?;
     check_level_and_threads(a.level, a.threads)?;
+    let (lo, hi) = (railimpact::limits::BOOTSTRAP_MIN, railimpact::limits::BOOTSTRAP_MAX);
+    if !(lo..=hi).contains(&bootstrap) {
+        return Err(input_error(&format!("--bootstrap {bootstrap}"), &format!("must be between {lo} and {hi}")));
+    }
     let opts = railimpact::sensitivity::SensOptions {
         samples: a.samples,
         seed: a.seed,
@@ -120,6 +131,7 @@ pub fn sensitivity(a: &SampleArgs, bootstrap: usize) -> anyhow::Result<()> {
         batch: BatchOptions { threads: a.threads, ..Default::default() },
     };
     let out = a.out.clone().unwrap_or_else(|| default_out(&a.study, "sensitivity"));
+    railimpact::io::check_writable_dir(&out)?;
     let bar = progress_bar(a.samples * (study.random.len() + 2), a.quiet);
     let result = railimpact::sensitivity::run(&study, &opts, &|k| bar.inc(k as u64))?;
     bar.finish_and_clear();
@@ -137,6 +149,7 @@ pub fn sensitivity(a: &SampleArgs, bootstrap: usize) -> anyhow::Result<()> {
 }
 
 pub fn merge(dirs: &[std::path::PathBuf], out: &Path) -> anyhow::Result<()> {
+    railimpact::io::check_writable_dir(out)?;
     let refs: Vec<&Path> = dirs.iter().map(|d| d.as_path()).collect();
     let merged = railimpact::mc::merge(&refs)?;
     railimpact::mc::write_run(out, &merged)?;
@@ -146,6 +159,9 @@ pub fn merge(dirs: &[std::path::PathBuf], out: &Path) -> anyhow::Result<()> {
 
 pub fn simulate(path: &Path, set: &[String], trace: Option<&Path>, json: bool) -> anyhow::Result<()> {
     let study = load_study(path, set)?;
+    if let Some(file) = trace {
+        railimpact::io::check_writable_file(file)?;
+    }
     let fit = GearFit::for_study(&study)?;
     let s = setup(&study, &fit);
     let outputs = match trace {
@@ -189,6 +205,7 @@ pub fn simulate(path: &Path, set: &[String], trace: Option<&Path>, json: bool) -
 }
 
 pub fn paper(out: &Path, studies: &Path) -> anyhow::Result<()> {
+    railimpact::io::check_writable_dir(out)?;
     let cases = railimpact::paper::load_cases(studies)?;
     let rows = railimpact::paper::run(&cases)?;
     railimpact::paper::write_outputs(out, &cases, &rows)?;
@@ -229,9 +246,8 @@ pub fn eval(
     let fit = GearFit::for_study(&study)?;
     let (names, columns) = read_cases(cases)?;
     let table = CaseTable::new(&study, names, columns, &cases.display().to_string())?;
-    if threads == Some(0) {
-        return Err(input_error("--threads 0", "must be >= 1"));
-    }
+    check_threads(threads)?;
+    railimpact::io::check_writable_file(out)?;
     let n = table.len();
     let bar = progress_bar(n, quiet);
     let opts = BatchOptions {
@@ -275,6 +291,10 @@ pub fn convergence(
     out: Option<&Path>,
 ) -> anyhow::Result<()> {
     let study = load_study(path, set)?;
+    railimpact::convergence::check_args(&study, reference_step_s, tolerance_mm)?;
+    if let Some(file) = out {
+        railimpact::io::check_writable_file(file)?;
+    }
     let fit = GearFit::for_study(&study)?;
     let steps: Vec<f64> = DEFAULT_STEPS_S.iter().copied().filter(|&h| h > reference_step_s).collect();
     let (reference, results) = study_steps(&study, &fit, reference_step_s, &steps);

@@ -22,8 +22,8 @@ pub const MAX_THREADS: usize = 1024;
 pub const BOOTSTRAP_MIN: usize = 100;
 pub const BOOTSTRAP_MAX: usize = 100_000;
 
-/// What a path is when it is not a regular file: "character device", "FIFO", ...
-fn special_kind(ft: &std::fs::FileType) -> Option<&'static str> {
+/// What a path is when it is neither a regular file nor a folder: "character device", "FIFO", ...
+pub fn special_kind(ft: &std::fs::FileType) -> Option<&'static str> {
     use std::os::unix::fs::FileTypeExt;
     if ft.is_file() || ft.is_dir() {
         None

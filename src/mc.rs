@@ -337,15 +337,18 @@ pub fn fragility_table(rows: &[FragilityRow]) -> Table {
     t
 }
 
-/// Writes a run's files into `dir` (each atomically).
+/// Writes a run's files into `dir` as a unit ([`crate::io::OutputDir`]).
 pub fn write_run(dir: &Path, run: &McRun) -> Result<()> {
     use crate::io::write_table;
+    let tx = crate::io::OutputDir::begin(dir)?;
+    let dir = tx.path();
     write_table(&dir.join("cases.parquet"), &run.cases)?;
     write_table(&dir.join("exceedance.parquet"), &exceedance_table(&run.exceedance))?;
     write_table(&dir.join("fragility.parquet"), &fragility_table(&run.fragility))?;
     let json = serde_json::to_string_pretty(&run.facts).expect("facts serialise");
     write_atomic(&dir.join("run.json"), json.as_bytes())?;
-    crate::report::write_summary(dir, run)
+    crate::report::write_summary(dir, run)?;
+    tx.commit()
 }
 
 /// Combines the shard folders of one run into the outputs of the unsharded run.

@@ -134,6 +134,8 @@ pub fn residual_table(fit: &GearFit) -> Table {
 
 /// Writes every output of the paper command under `out`.
 pub fn write_outputs(out: &Path, cases: &[PaperCase], rows: &[PaperRow]) -> Result<()> {
+    let tx = crate::io::OutputDir::begin(out)?;
+    let out = tx.path();
     let t = table(rows);
     write_table(&out.join("paper_cases.csv"), &t)?;
     write_table(&out.join("paper_cases.parquet"), &t)?;
@@ -173,7 +175,7 @@ pub fn write_outputs(out: &Path, cases: &[PaperCase], rows: &[PaperRow]) -> Resu
         write_table(&out.join("gear_fit_residuals.csv"), &residual_table(fit))?;
         write_svg(&out.join("figure9_gear_loops.svg"), &loop_panels(study, fit), 2)?;
     }
-    Ok(())
+    tx.commit()
 }
 
 /// Figure 9: each fitted loop (lines) over its tabulated points (markers), in mm and kN.

@@ -110,9 +110,11 @@ pub fn write_summary(dir: &Path, run: &McRun) -> Result<()> {
     let n = run.cases.rows();
     let failed = run.exceedance.first().map_or(0, |r| r.n_failed);
     let mut s = String::new();
-    let _ = writeln!(s, "# Monte Carlo run: {}\n", if f.title.is_empty() { &f.study } else { &f.title });
+    // User-given text (title, file and parameter names) is escaped for Markdown.
+    let md = crate::text::markdown;
+    let _ = writeln!(s, "# Monte Carlo run: {}\n", md(if f.title.is_empty() { &f.study } else { &f.title }));
     let _ = writeln!(s, "| fact | value |\n|---|---|");
-    let _ = writeln!(s, "| study | `{}` |", f.study);
+    let _ = writeln!(s, "| study | `{}` |", md(&f.study));
     let _ = writeln!(s, "| railimpact version | {} |", f.version);
     let _ = writeln!(s, "| seed | {} |", f.seed);
     let _ = writeln!(
@@ -140,10 +142,10 @@ pub fn write_summary(dir: &Path, run: &McRun) -> Result<()> {
     );
     let _ = writeln!(s, "## Random inputs\n\n| parameter | distribution |\n|---|---|");
     for (name, d) in &f.random_inputs {
-        let _ = writeln!(s, "| `{name}` | {d} |");
+        let _ = writeln!(s, "| `{}` | {} |", md(name), md(d));
     }
     for (a, b, r) in &f.correlations {
-        let _ = writeln!(s, "\nRank (Spearman) correlation {r} between `{a}` and `{b}` (Gaussian copula).");
+        let _ = writeln!(s, "\nRank (Spearman) correlation {r} between `{}` and `{}` (Gaussian copula).", md(a), md(b));
     }
     let _ = writeln!(s, "\n![sampled inputs](inputs.svg)\n");
     let _ = writeln!(s, "## Exceedance probabilities\n");

@@ -203,6 +203,8 @@ pub fn regression_table(run: &SensRun) -> Table {
 
 /// Writes `sobol.parquet`, `regression.parquet`, `sobol.svg` and `report.md` into `dir`.
 pub fn write_report(dir: &Path, run: &SensRun) -> Result<()> {
+    let tx = crate::io::OutputDir::begin(dir)?;
+    let dir = tx.path();
     write_table(&dir.join("sobol.parquet"), &sobol_table(run))?;
     write_table(&dir.join("regression.parquet"), &regression_table(run))?;
     let short: Vec<String> = run.parameters.iter().map(|(n, _)| n.clone()).collect();
@@ -225,10 +227,12 @@ pub fn write_report(dir: &Path, run: &SensRun) -> Result<()> {
     write_bars(&dir.join("sobol.svg"), &panels)?;
     let o = &run.options;
     let mut s = String::new();
-    let _ = writeln!(s, "# Sensitivity report: {}\n", if run.title.is_empty() { &run.study } else { &run.title });
+    // User-given text (title, file and parameter names) is escaped for Markdown.
+    let md = crate::text::markdown;
+    let _ = writeln!(s, "# Sensitivity report: {}\n", md(if run.title.is_empty() { &run.study } else { &run.title }));
     let _ = writeln!(s, "## What was varied, and how\n\n| parameter | distribution |\n|---|---|");
     for (n, dsc) in &run.parameters {
-        let _ = writeln!(s, "| `{n}` | {dsc} |");
+        let _ = writeln!(s, "| `{}` | {} |", md(n), md(dsc));
     }
     let _ = writeln!(s, "\nInputs independent. Saltelli design with a plain random base of N = {} rows: {} model runs ({} blocks of d + 2 used; {} runs not ok, their blocks left out). First-order indices S1 by the Saltelli (2010) estimator (outputs centred), total indices ST by Jansen's; {} bootstrap resamples of the blocks give the {:.0} % intervals. SRC and SRRC (rank) with their R² from the 2N independent rows.\n", o.samples, run.runs, run.blocks_used, run.failed_runs, o.bootstrap, 100.0 * o.level);
     let _ = writeln!(s, "## Which inputs drive each output\n");
@@ -247,7 +251,8 @@ pub fn write_report(dir: &Path, run: &SensRun) -> Result<()> {
             let (src, srrc) = qi.regression.as_ref().map_or((f64::NAN, f64::NAN), |r| (r.src[i], r.srrc[i]));
             let _ = writeln!(
                 s,
-                "| `{n}` | {:.3} | [{:.3}, {:.3}] | {:.3} | [{:.3}, {:.3}] | {:.3} | {:.3} |",
+                "| `{}` | {:.3} | [{:.3}, {:.3}] | {:.3} | [{:.3}, {:.3}] | {:.3} | {:.3} |",
+                md(n),
                 x.s1, x.s1_low, x.s1_high, x.st, x.st_low, x.st_high, src, srrc
             );
         }
@@ -257,7 +262,7 @@ pub fn write_report(dir: &Path, run: &SensRun) -> Result<()> {
     let _ = writeln!(
         s,
         "| study | `{}` |\n| railimpact version | {} |\n| seed | {} |\n| RK4 step h | {} s |",
-        run.study,
+        md(&run.study),
         env!("CARGO_PKG_VERSION"),
         o.seed,
         run.step_s
@@ -269,14 +274,15 @@ pub fn write_report(dir: &Path, run: &SensRun) -> Result<()> {
         run.runs as f64 / run.wall_time_s,
         run.case_steps as f64 / run.wall_time_s
     );
-    write_atomic(&dir.join("report.md"), s.as_bytes())
+    write_atomic(&dir.join("report.md"), s.as_bytes())?;
+    tx.commit()
 }
 
 /// A plain-language reading of one quantity's indices.
 fn reading(run: &SensRun, qi: &QuantityIndices, sob: &[SobolIndex]) -> String {
     let mut order: Vec<usize> = (0..sob.len()).collect();
     order.sort_by(|&a, &b| sob[b].st.total_cmp(&sob[a].st));
-    let name = |i: usize| run.parameters[i].0.as_str();
+    let name = |i: usize| crate::text::markdown(&run.parameters[i].0);
     let lead = order[0];
     let mut t = format!(
         "Leading driver: `{}` (ST = {:.2}, S1 = {:.2}): on its own it explains about {:.0} % of the variance of `{}`.",
@@ -291,7 +297,7 @@ fn reading(run: &SensRun, qi: &QuantityIndices, sob: &[SobolIndex]) -> String {
             let _ = write!(t, " Next: `{}` (ST = {:.2}).", name(second), sob[second].st);
         }
     }
-    let negligible: Vec<&str> = order.iter().filter(|&&i| sob[i].st_high < 0.02).map(|&i| name(i)).collect();
+    let negligible: Vec<String> = order.iter().filter(|&&i| sob[i].st_high < 0.02).map(|&i| name(i)).collect();
     if !negligible.is_empty() {
         let _ = write!(
             t,

@@ -39,4 +39,8 @@ pub enum OutputProblem {
     NotWritable { kind: std::io::ErrorKind },
     #[error("another run is writing to it (it holds the lock {})", .lock.display())]
     Locked { lock: PathBuf },
+    #[error("holds `{entry}`, which this run does not write: not replacing the folder (move it away or choose another output folder)")]
+    Foreign { entry: String },
+    #[error("has no name to write a folder beside: give a named folder")]
+    NoName,
 }

@@ -55,9 +55,22 @@ impl CaseTable {
                     file: file.to_string(),
                     row: i + 1,
                     column: names[c].clone(),
-                    value: format!("{v}"),
+                    value: crate::text::compact(v),
                     reason: reason.to_string(),
                 })?;
+            }
+        }
+        // A case may take at most limits::MAX_STEPS RK4 steps (t_end_s / step_s).
+        let at = |id: ParamId| ids.iter().position(|&x| x == id);
+        if let Some(c) = at(ParamId::Step).or(at(ParamId::TEnd)) {
+            let value = |id: ParamId, nominal: f64, i: usize| at(id).map_or(nominal, |c| columns[c][i]);
+            for i in 0..rows {
+                let step_s = value(ParamId::Step, study.solver.step_s, i);
+                let t_end_s = value(ParamId::TEnd, study.solver.t_end_s, i);
+                if let Some(reason) = crate::limits::check_step_count(step_s, t_end_s) {
+                    let (row, column, value) = (i + 1, names[c].clone(), crate::text::compact(columns[c][i]));
+                    return Err(InputError::BadRow { file: file.to_string(), row, column, value, reason });
+                }
             }
         }
         Ok(CaseTable { names, ids, columns })

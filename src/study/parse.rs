@@ -158,6 +158,9 @@ fn read_ladings(t: &Reader) -> Result<Vec<Lading>, InputError> {
     let names: Vec<&str> = t.entries().map(|(k, _)| k.as_str()).collect();
     let mut ladings = Vec::new();
     for (name, value) in t.entries() {
+        if let Some(reason) = super::reader::name_problem(name) {
+            return Err(t.bad(name, &Value::String(name.clone()), reason));
+        }
         let l = t.table(name)?.ok_or_else(|| t.bad(name, value, "must be a table"))?;
         let on = l.required_string("on")?;
         let support = body_index(on, &names).ok_or_else(|| {
@@ -198,6 +201,9 @@ fn read_links(t: &Reader, ladings: &[Lading]) -> Result<Vec<Link>, InputError> {
     let names: Vec<&str> = ladings.iter().map(|l| l.name.as_str()).collect();
     let mut links = Vec::new();
     for (name, value) in t.entries() {
+        if let Some(reason) = super::reader::name_problem(name) {
+            return Err(t.bad(name, &Value::String(name.clone()), reason));
+        }
         let l = t.table(name)?.ok_or_else(|| t.bad(name, value, "must be a table"))?;
         let between = l.array("between")?.ok_or_else(|| l.missing("between"))?;
         let bad_between = || {
@@ -251,6 +257,9 @@ fn read_solver(t: &Reader) -> Result<Solver, InputError> {
     if s.step_s > s.t_end_s {
         let v = Value::Float(s.step_s);
         return Err(t.bad("step_s", &v, "must not exceed solver.t_end_s"));
+    }
+    if let Some(reason) = crate::limits::check_step_count(s.step_s, s.t_end_s) {
+        return Err(t.bad("step_s", &Value::Float(s.step_s), &reason));
     }
     Ok(s)
 }

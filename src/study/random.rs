@@ -35,7 +35,8 @@ pub struct Extracted {
 }
 
 fn label(file: &str, overridden: &BTreeSet<String>, name: &str) -> String {
-    if overridden.iter().any(|o| name == o || name.starts_with(&format!("{o}."))) {
+    let under = |o: &String| name.strip_prefix(o.as_str()).is_some_and(|r| r.is_empty() || r.starts_with(['.', '[']));
+    if overridden.iter().any(under) {
         format!("{file} (--set)")
     } else {
         file.to_string()
@@ -64,7 +65,7 @@ fn bad(file: &str, key: &str, v: &Value, reason: &str) -> InputError {
     InputError::BadValue {
         file: file.to_string(),
         key: key.to_string(),
-        value: v.to_string(),
+        value: super::reader::show(v),
         reason: reason.to_string(),
     }
 }
@@ -128,30 +129,32 @@ pub fn attach(study: &mut Study, ex: Extracted, overridden: &BTreeSet<String>) -
         study.random.push(RandomInput { name, id, dist });
     }
     if let Some(t) = ex.sampling {
-        study.sampling = read_sampling(&t, study, &file)?;
+        study.sampling = read_sampling(&t, study, &file, overridden)?;
     }
     if let Some(t) = ex.thresholds {
-        study.thresholds = read_thresholds(&t, &file)?;
+        study.thresholds = read_thresholds(&t, &file, overridden)?;
     }
     Ok(())
 }
 
-fn read_sampling(t: &Table, study: &Study, file: &str) -> Result<Sampling, InputError> {
+fn read_sampling(t: &Table, study: &Study, file: &str, ov: &BTreeSet<String>) -> Result<Sampling, InputError> {
+    // Errors name `--set` when the key (or a table holding it) was overridden.
+    let bad = |key: &str, v: &Value, reason: &str| bad(&label(file, ov, key), key, v, reason);
     let mut s = Sampling::default();
     for (k, v) in t {
         match (k.as_str(), v) {
             ("method", Value::String(m)) if m == "random" => s.latin_hypercube = false,
             ("method", Value::String(m)) if m == "latin_hypercube" => s.latin_hypercube = true,
-            ("method", v) => return Err(bad(file, "sampling.method", v, "must be \"random\" or \"latin_hypercube\"")),
+            ("method", v) => return Err(bad("sampling.method", v, "must be \"random\" or \"latin_hypercube\"")),
             ("correlation", Value::Array(items)) => {
                 for (n, item) in items.iter().enumerate() {
                     let key = format!("sampling.correlation[{n}]");
                     let Value::Table(c) = item else {
-                        return Err(bad(file, &key, item, "must be a table"));
+                        return Err(bad(&key, item, "must be a table"));
                     };
                     if let Some(extra) = c.keys().find(|k| *k != "between" && *k != "spearman") {
                         return Err(InputError::Unknown {
-                            file: file.into(),
+                            file: label(file, ov, &key),
                             key: format!("{key}.{extra}"),
                             hint: " (known: between, spearman)".into(),
                         });
@@ -165,7 +168,7 @@ fn read_sampling(t: &Table, study: &Study, file: &str) -> Result<Sampling, Input
                     };
                     let Some((i, j)) = pair else {
                         let v = c.get("between").cloned().unwrap_or(Value::String("(missing)".into()));
-                        return Err(bad(file, &format!("{key}.between"), &v, "must name two different random inputs"));
+                        return Err(bad(&format!("{key}.between"), &v, "must name two different random inputs"));
                     };
                     let rho = match c.get("spearman") {
                         Some(Value::Float(x)) => *x,
@@ -174,11 +177,10 @@ fn read_sampling(t: &Table, study: &Study, file: &str) -> Result<Sampling, Input
                     };
                     if rho.is_nan() || rho.abs() >= 1.0 {
                         let v = c.get("spearman").cloned().unwrap_or(Value::String("(missing)".into()));
-                        return Err(bad(file, &format!("{key}.spearman"), &v, "must be a number in (-1, 1)"));
+                        return Err(bad(&format!("{key}.spearman"), &v, "must be a number in (-1, 1)"));
                     }
                     if s.correlations.iter().any(|&(a, b, _)| (a, b) == (i, j) || (a, b) == (j, i)) {
                         return Err(bad(
-                            file,
                             &format!("{key}.between"),
                             &c["between"],
                             "this pair is correlated twice",
@@ -187,10 +189,10 @@ fn read_sampling(t: &Table, study: &Study, file: &str) -> Result<Sampling, Input
                     s.correlations.push((i, j, rho));
                 }
             }
-            ("correlation", v) => return Err(bad(file, "sampling.correlation", v, "must be an array of tables")),
+            ("correlation", v) => return Err(bad("sampling.correlation", v, "must be an array of tables")),
             (other, _) => {
                 return Err(InputError::Unknown {
-                    file: file.into(),
+                    file: label(file, ov, &format!("sampling.{other}")),
                     key: format!("sampling.{other}"),
                     hint: " (known: method, correlation)".into(),
                 })
@@ -201,7 +203,7 @@ fn read_sampling(t: &Table, study: &Study, file: &str) -> Result<Sampling, Input
 }
 
 /// Thresholds by output name; the names are checked against the outputs by the Monte Carlo run.
-fn read_thresholds(t: &Table, file: &str) -> Result<Vec<(String, Vec<f64>)>, InputError> {
+fn read_thresholds(t: &Table, file: &str, ov: &BTreeSet<String>) -> Result<Vec<(String, Vec<f64>)>, InputError> {
     let mut out = Vec::new();
     for (k, v) in t {
         let key = format!("thresholds.{k}");
@@ -213,7 +215,7 @@ fn read_thresholds(t: &Table, file: &str) -> Result<Vec<(String, Vec<f64>)>, Inp
         };
         match values {
             Some(vals) if !vals.is_empty() && vals.iter().all(|x| x.is_finite()) => out.push((k.clone(), vals)),
-            _ => return Err(bad(file, &key, v, "must be a number or a non-empty array of finite numbers")),
+            _ => return Err(bad(&label(file, ov, &key), &key, v, "must be a number or a non-empty array of finite numbers")),
         }
     }
     Ok(out)

@@ -42,7 +42,7 @@ impl<'a> Reader<'a> {
         InputError::BadValue {
             file: self.source(key),
             key: self.path(key),
-            value: value.to_string(),
+            value: show(value),
             reason: reason.to_string(),
         }
     }
@@ -145,6 +145,36 @@ impl<'a> Reader<'a> {
                 Err(InputError::Unknown { file: self.source(k), key: self.path(k), hint })
             }
         }
+    }
+}
+
+/// A TOML value as shown in an error: numbers compact (`1e308`, not 309 digits), at most 200
+/// characters on one line.
+pub fn show(value: &Value) -> String {
+    let text = match value {
+        Value::Float(x) => crate::text::compact(*x),
+        v => v.to_string().replace('\n', " "),
+    };
+    match text.char_indices().nth(200) {
+        Some((cut, _)) => format!("{}...", &text[..cut]),
+        None => text,
+    }
+}
+
+/// Why a lading or link name cannot be used (it becomes part of dotted parameter names and
+/// report tables): empty, a reserved body name, or a character other than a letter, a digit,
+/// `_`, `-`.
+pub fn name_problem(name: &str) -> Option<&'static str> {
+    if name.is_empty() {
+        Some("a name must not be empty")
+    } else if name == "striking_car" || name == "struck_car" {
+        Some("is a reserved body name")
+    } else if name.contains('.') {
+        Some("a name must not contain `.` (it would break dotted parameter names)")
+    } else if !name.chars().all(|c| c.is_alphanumeric() || c == '_' || c == '-') {
+        Some("a name may hold only letters, digits, `_` and `-`")
+    } else {
+        None
     }
 }
 
