@@ -243,11 +243,11 @@ pub fn eval(
     quiet: bool,
 ) -> anyhow::Result<()> {
     let study = load_study(path, set)?;
-    let fit = GearFit::for_study(&study)?;
     let (names, columns) = read_cases(cases)?;
     let table = CaseTable::new(&study, names, columns, &cases.display().to_string())?;
     check_threads(threads)?;
     railimpact::io::check_writable_file(out)?;
+    let fit = GearFit::for_study(&study)?;
     let n = table.len();
     let bar = progress_bar(n, quiet);
     let opts = BatchOptions {

@@ -23,17 +23,26 @@ pub const DEFAULT_STEPS_S: [f64; 10] = [1e-3, 5e-4, 2e-4, 1e-4, 5e-5, 2e-5, 1e-5
 /// [`crate::limits::MAX_STEPS`] steps; a positive finite tolerance.
 pub fn check_args(study: &Study, reference_step_s: f64, tolerance_mm: f64) -> Result<(), InputError> {
     use crate::text::compact;
-    let bad = |flag: &str, v: f64, reason: String| InputError::BadArgument { arg: format!("{flag} {}", compact(v)), reason };
+    let bad =
+        |flag: &str, v: f64, reason: String| InputError::BadArgument { arg: format!("{flag} {}", compact(v)), reason };
     let t_end_s = study.solver.t_end_s;
     let coarsest = DEFAULT_STEPS_S[0];
     if !(reference_step_s > 0.0 && reference_step_s.is_finite()) {
         return Err(bad("--reference-step-s", reference_step_s, "must be a number > 0".into()));
     }
     if reference_step_s > t_end_s {
-        return Err(bad("--reference-step-s", reference_step_s, format!("must not exceed solver.t_end_s = {} s", compact(t_end_s))));
+        return Err(bad(
+            "--reference-step-s",
+            reference_step_s,
+            format!("must not exceed solver.t_end_s = {} s", compact(t_end_s)),
+        ));
     }
     if reference_step_s >= coarsest {
-        return Err(bad("--reference-step-s", reference_step_s, format!("must be finer than the coarsest step tried, {} s", compact(coarsest))));
+        return Err(bad(
+            "--reference-step-s",
+            reference_step_s,
+            format!("must be finer than the coarsest step tried, {} s", compact(coarsest)),
+        ));
     }
     if let Some(reason) = crate::limits::check_step_count(reference_step_s, t_end_s) {
         return Err(bad("--reference-step-s", reference_step_s, reason));

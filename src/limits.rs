@@ -102,10 +102,13 @@ pub fn strip_bom(text: &str) -> &str {
 pub fn check_step_count(step_s: f64, t_end_s: f64) -> Option<String> {
     let steps = t_end_s / step_s;
     (steps.is_nan() || steps > MAX_STEPS).then(|| {
+        // Three significant digits are enough to show how far over the limit it is.
+        let shown: f64 = format!("{steps:.2e}").parse().unwrap_or(steps);
         format!(
-            "gives {} RK4 steps over t_end_s = {} s, more than the limit of {}",
-            crate::text::compact(steps),
+            "gives {} RK4 steps (t_end_s = {} s / step_s = {} s), more than the limit of {}",
+            crate::text::compact(shown),
             crate::text::compact(t_end_s),
+            crate::text::compact(step_s),
             crate::text::compact(MAX_STEPS)
         )
     })
@@ -131,7 +134,10 @@ mod tests {
 
     #[test]
     fn special_files() {
-        assert_eq!(check_input_file(Path::new("/dev/zero"), 10), Err(FileProblem::NotRegular { kind: "character device" }));
+        assert_eq!(
+            check_input_file(Path::new("/dev/zero"), 10),
+            Err(FileProblem::NotRegular { kind: "character device" })
+        );
         assert_eq!(check_input_file(Path::new("/"), 10), Err(FileProblem::IsDirectory));
         assert_eq!(check_input_file(Path::new("/no/such/file"), 10), Err(FileProblem::NotFound));
     }

@@ -253,7 +253,14 @@ pub fn write_report(dir: &Path, run: &SensRun) -> Result<()> {
                 s,
                 "| `{}` | {:.3} | [{:.3}, {:.3}] | {:.3} | [{:.3}, {:.3}] | {:.3} | {:.3} |",
                 md(n),
-                x.s1, x.s1_low, x.s1_high, x.st, x.st_low, x.st_high, src, srrc
+                x.s1,
+                x.s1_low,
+                x.s1_high,
+                x.st,
+                x.st_low,
+                x.st_high,
+                src,
+                srrc
             );
         }
         let _ = writeln!(s, "\n{}\n", reading(run, qi, sob));

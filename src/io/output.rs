@@ -49,7 +49,9 @@ fn file_ancestor(path: &Path) -> Option<PathBuf> {
 pub fn output_error(path: &Path, e: std::io::Error) -> Error {
     use std::io::ErrorKind::*;
     let found = match e.kind() {
-        NotADirectory | AlreadyExists | NotFound => file_ancestor(path).map(|file| OutputProblem::ParentIsFile { file }),
+        NotADirectory | AlreadyExists | NotFound => {
+            file_ancestor(path).map(|file| OutputProblem::ParentIsFile { file })
+        }
         IsADirectory => Some(OutputProblem::IsDirectory),
         kind @ (PermissionDenied | ReadOnlyFilesystem) => Some(OutputProblem::NotWritable { kind }),
         _ => None,
@@ -318,5 +320,28 @@ impl Drop for OutputDir {
 fn sync_dir(dir: &Path) {
     if let Ok(d) = std::fs::File::open(dir) {
         let _ = d.sync_all();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_io_error_prints_its_cause_once() {
+        let e = Error::Io { path: "out/x.csv".into(), source: std::io::Error::from_raw_os_error(17) };
+        let line = format!("{:#}", anyhow::Error::from(e));
+        assert_eq!(line.matches("os error 17").count(), 1, "{line}");
+        assert!(line.starts_with("out/x.csv: "), "{line}");
+    }
+
+    #[test]
+    fn checks_leave_nothing_behind() {
+        let tmp = tempfile::tempdir().unwrap();
+        let before: Vec<_> = std::fs::read_dir(tmp.path()).unwrap().collect();
+        check_writable_file(&tmp.path().join("a/b/c.csv")).unwrap();
+        check_writable_dir(&tmp.path().join("run")).unwrap();
+        check_writable_dir(tmp.path()).unwrap();
+        assert_eq!(std::fs::read_dir(tmp.path()).unwrap().count(), before.len());
     }
 }

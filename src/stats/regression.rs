@@ -13,6 +13,10 @@ pub fn standardized_fit(x: &[Vec<f64>], y: &[f64]) -> Option<(Vec<f64>, f64)> {
         let sd = (v.iter().map(|a| (a - m) * (a - m)).sum::<f64>() / (n - 1.0)).sqrt();
         (sd > 0.0 && sd.is_finite()).then(|| v.iter().map(|a| (a - m) / sd).collect())
     };
+    // Least squares needs more rows than inputs (a design with few `ok` blocks may not have them).
+    if y.len() <= x.len() {
+        return None;
+    }
     let ys = standardize(y)?;
     let xs: Vec<Vec<f64>> = x.iter().map(|c| standardize(c)).collect::<Option<_>>()?;
     let rows: Vec<Vec<f64>> = (0..y.len()).map(|r| xs.iter().map(|c| c[r]).collect()).collect();

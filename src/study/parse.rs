@@ -259,7 +259,13 @@ fn read_solver(t: &Reader) -> Result<Solver, InputError> {
         return Err(t.bad("step_s", &v, "must not exceed solver.t_end_s"));
     }
     if let Some(reason) = crate::limits::check_step_count(s.step_s, s.t_end_s) {
-        return Err(t.bad("step_s", &Value::Float(s.step_s), &reason));
+        // Blame t_end_s when only it came from --set.
+        let (key, v) = if t.overridden("t_end_s") && !t.overridden("step_s") {
+            ("t_end_s", s.t_end_s)
+        } else {
+            ("step_s", s.step_s)
+        };
+        return Err(t.bad(key, &Value::Float(v), &reason));
     }
     Ok(s)
 }

@@ -180,11 +180,7 @@ fn read_sampling(t: &Table, study: &Study, file: &str, ov: &BTreeSet<String>) ->
                         return Err(bad(&format!("{key}.spearman"), &v, "must be a number in (-1, 1)"));
                     }
                     if s.correlations.iter().any(|&(a, b, _)| (a, b) == (i, j) || (a, b) == (j, i)) {
-                        return Err(bad(
-                            &format!("{key}.between"),
-                            &c["between"],
-                            "this pair is correlated twice",
-                        ));
+                        return Err(bad(&format!("{key}.between"), &c["between"], "this pair is correlated twice"));
                     }
                     s.correlations.push((i, j, rho));
                 }
@@ -215,7 +211,14 @@ fn read_thresholds(t: &Table, file: &str, ov: &BTreeSet<String>) -> Result<Vec<(
         };
         match values {
             Some(vals) if !vals.is_empty() && vals.iter().all(|x| x.is_finite()) => out.push((k.clone(), vals)),
-            _ => return Err(bad(&label(file, ov, &key), &key, v, "must be a number or a non-empty array of finite numbers")),
+            _ => {
+                return Err(bad(
+                    &label(file, ov, &key),
+                    &key,
+                    v,
+                    "must be a number or a non-empty array of finite numbers",
+                ))
+            }
         }
     }
     Ok(out)

@@ -29,6 +29,11 @@ impl<'a> Reader<'a> {
         }
     }
 
+    /// Was `key` of this table set by `--set`?
+    pub fn overridden(&self, key: &str) -> bool {
+        self.overridden.contains(&self.path(key))
+    }
+
     /// Where a key's value came from: the file, or `--set` when overridden.
     fn source(&self, key: &str) -> String {
         if self.overridden.contains(&self.path(key)) {
