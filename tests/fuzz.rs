@@ -5,10 +5,10 @@
 //! two seconds. No input may panic or take more than a few seconds, and what is accepted must
 //! keep the documented bounds. What it found is kept at the end as regression tests.
 
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use railimpact::fit::GearFit;
 use railimpact::study::{curves::parse_curves, parse_study, Study};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
 use std::sync::mpsc;
@@ -40,10 +40,35 @@ impl Gen {
     /// A number as text: ordinary, huge, tiny, negative, special, or not quite a number.
     fn number(&mut self) -> String {
         let weird = [
-            "0", "-0", "1", "-1", "0.5", "1e308", "-1e308", "1e-300", "5e-324", "1.7976931348623157e308", "inf",
-            "-inf", "nan", "+nan", "1e400", "9223372036854775807", "-9223372036854775808", "18446744073709551616",
-            "0x10", "1_000", "1e", ".", "", "\"7\"", "true", "[1, 2]", "{ dist = \"uniform\", min = 1, max = 0 }",
-            "{ dist = \"normal\", mean = 1e308, sd = 1e308 }", "{ dist = \"lognormal\", mean = 1e-300, cov = 1e300 }",
+            "0",
+            "-0",
+            "1",
+            "-1",
+            "0.5",
+            "1e308",
+            "-1e308",
+            "1e-300",
+            "5e-324",
+            "1.7976931348623157e308",
+            "inf",
+            "-inf",
+            "nan",
+            "+nan",
+            "1e400",
+            "9223372036854775807",
+            "-9223372036854775808",
+            "18446744073709551616",
+            "0x10",
+            "1_000",
+            "1e",
+            ".",
+            "",
+            "\"7\"",
+            "true",
+            "[1, 2]",
+            "{ dist = \"uniform\", min = 1, max = 0 }",
+            "{ dist = \"normal\", mean = 1e308, sd = 1e308 }",
+            "{ dist = \"lognormal\", mean = 1e-300, cov = 1e300 }",
             "{ dist = \"discrete\", values = [1e308, -1e308], weights = [0.5, 0.5] }",
             "{ dist = \"beta\", alpha = 1e-300, beta = 1e300, min = 0, max = 1e308 }",
         ];
@@ -57,9 +82,28 @@ impl Gen {
     }
     fn key(&mut self) -> String {
         let keys = [
-            "mass_t", "speed_kmh", "mu", "on", "k_n_per_m", "c_n_s_per_m", "step_s", "t_end_s", "settle_time_s",
-            "output_interval_s", "curves", "solid_travel_mm", "loop_speed_kmh", "dist", "method", "between",
-            "spearman", "title", "x", "", "a.b", "\"q|k\"",
+            "mass_t",
+            "speed_kmh",
+            "mu",
+            "on",
+            "k_n_per_m",
+            "c_n_s_per_m",
+            "step_s",
+            "t_end_s",
+            "settle_time_s",
+            "output_interval_s",
+            "curves",
+            "solid_travel_mm",
+            "loop_speed_kmh",
+            "dist",
+            "method",
+            "between",
+            "spearman",
+            "title",
+            "x",
+            "",
+            "a.b",
+            "\"q|k\"",
         ];
         self.pick(&keys).to_string()
     }
@@ -164,7 +208,8 @@ fn fuzz_study_parser() {
         let text = if g.chance(0.1) { format!("{} = {}", g.key(), g.number()) } else { mutate_study(&mut g, base) };
         let overrides: Vec<String> = (0..g.below(3))
             .map(|_| {
-                let table = g.pick(&["striking_car", "struck_car", "solver", "draft_gear", "sampling", "lading.lower", "x"]);
+                let table =
+                    g.pick(&["striking_car", "struck_car", "solver", "draft_gear", "sampling", "lading.lower", "x"]);
                 format!("{table}.{}={}", g.key(), g.number())
             })
             .collect();
@@ -204,7 +249,9 @@ fn mutate_curves(g: &mut Gen, text: &str) -> String {
                     }
                 }
             }
-            4 => lines.insert(i, format!("{},{},{},{}", g.number(), g.pick(&["load", "unload"]), g.number(), g.number())),
+            4 => {
+                lines.insert(i, format!("{},{},{},{}", g.number(), g.pick(&["load", "unload"]), g.number(), g.number()))
+            }
             _ => {
                 let speed = g.number();
                 for j in 0..3 + g.below(3) {
@@ -266,8 +313,14 @@ fn check_case_parquet(bytes: Vec<u8>) {
 
 fn case_csv(g: &mut Gen) -> String {
     let names = [
-        "striking_car.speed_kmh", "lading.upper.mu", "solver.step_s", "solver.t_end_s", "struck_car.speed_kmh",
-        "nope", "", "\"lading.lower.mass_t\"",
+        "striking_car.speed_kmh",
+        "lading.upper.mu",
+        "solver.step_s",
+        "solver.t_end_s",
+        "struck_car.speed_kmh",
+        "nope",
+        "",
+        "\"lading.lower.mass_t\"",
     ];
     let cols: Vec<&str> = (0..1 + g.below(4)).map(|_| g.pick(&names)).collect();
     let mut s = cols.join(",");
@@ -288,8 +341,9 @@ fn parquet_bytes(g: &mut Gen) -> Vec<u8> {
     let rows = 1 + g.below(4);
     let speed: ArrayRef = Arc::new(Float64Array::from((0..rows).map(|i| 5.0 + i as f64).collect::<Vec<_>>()));
     let mu: ArrayRef = Arc::new(Int8Array::from((0..rows).map(|i| i as i8).collect::<Vec<_>>()));
-    let batch = arrow::record_batch::RecordBatch::try_from_iter([("striking_car.speed_kmh", speed), ("lading.upper.mu", mu)])
-        .expect("batch");
+    let batch =
+        arrow::record_batch::RecordBatch::try_from_iter([("striking_car.speed_kmh", speed), ("lading.upper.mu", mu)])
+            .expect("batch");
     let mut buf = Vec::new();
     let mut w = parquet::arrow::ArrowWriter::try_new(&mut buf, batch.schema(), None).expect("writer");
     w.write(&batch).expect("write");

@@ -47,6 +47,39 @@ fn contents(dir: &Path) -> BTreeMap<String, Vec<u8>> {
         .collect()
 }
 
+/// Could run `seed` have written file `name` with `bytes`, against the complete reference folders
+/// `refs` (`refs[i]` from seed `i + 1`)? The Parquet and SVG files by their bytes, `run.json` and
+/// `summary.md` (which hold wall times) by the seed they state.
+fn from_seed(name: &str, bytes: &[u8], seed: usize, refs: &[BTreeMap<String, Vec<u8>>]) -> bool {
+    match name {
+        "run.json" => {
+            serde_json::from_slice::<serde_json::Value>(bytes).is_ok_and(|v| v["seed"].as_u64() == Some(seed as u64))
+        }
+        "summary.md" => String::from_utf8_lossy(bytes).contains(&format!("| seed | {seed} |")),
+        _ => refs[seed - 1].get(name).is_some_and(|r| r == bytes),
+    }
+}
+
+/// The seeds each file of `dir` may come from (for failure messages).
+fn seeds(dir: &Path, refs: &[BTreeMap<String, Vec<u8>>]) -> BTreeMap<String, Vec<usize>> {
+    contents(dir)
+        .into_iter()
+        .map(|(n, b)| {
+            let s = (1..=refs.len()).filter(|&s| from_seed(&n, &b, s, refs)).collect();
+            (n, s)
+        })
+        .collect()
+}
+
+/// `Some(seed)` when `dir` holds exactly the files of a complete run of that seed (the first
+/// such seed when the runs share files).
+fn complete_run(dir: &Path, refs: &[BTreeMap<String, Vec<u8>>]) -> Option<usize> {
+    let files = contents(dir);
+    let same_names = files.keys().eq(refs[0].keys());
+    let last = refs.len();
+    (1..=last).rev().find(|&s| same_names && files.iter().all(|(n, b)| from_seed(n, b, s, refs)))
+}
+
 /// Entries of `dir` that are temporaries of an output writer.
 fn temporaries(dir: &Path) -> Vec<String> {
     std::fs::read_dir(dir)
@@ -170,9 +203,10 @@ fn a_killed_writer_leaves_old_or_new_outputs_never_a_mix() {
     // The two complete states: seed 1 (the previous run) and seed 2 (the new one).
     ok(&run("1", "ref1", &[]));
     ok(&run("2", "ref2", &[]));
-    let (old, new) = (contents(&p.join("ref1")), contents(&p.join("ref2")));
-    assert_eq!(old.keys().collect::<Vec<_>>(), new.keys().collect::<Vec<_>>());
-    assert_ne!(old, new);
+    let refs = [contents(&p.join("ref1")), contents(&p.join("ref2"))];
+    assert!(refs[0].keys().eq(refs[1].keys()));
+    assert_eq!(complete_run(&p.join("ref2"), &refs), Some(2), "{:?}", seeds(&p.join("ref2"), &refs));
+    let new = &refs[1];
     // Eight files, then three swap steps: the writer can stop after any of 1..=11 steps.
     let steps = new.len() + 3;
     let mut seen_new = false;
@@ -182,18 +216,18 @@ fn a_killed_writer_leaves_old_or_new_outputs_never_a_mix() {
         ok(&run("1", "out", &[]));
         let killed = run("2", "out", &[("RAILIMPACT_TEST_ABORT_AFTER_FILES", k.to_string())]);
         assert_ne!(killed.status.code(), Some(0), "k = {k}: the hook did not stop the writer");
-        let state = if out.exists() { Some(contents(&out)) } else { None };
-        match &state {
-            Some(s) if *s == old => assert!(!seen_new, "k = {k}: old outputs after new ones"),
-            Some(s) if *s == new => seen_new = true,
+        let state = if out.exists() { Some(complete_run(&out, &refs)) } else { None };
+        match state {
+            Some(Some(1)) => assert!(!seen_new, "k = {k}: old outputs after new ones"),
+            Some(Some(2)) => seen_new = true,
             // Between moving the old folder away and the new one in, no folder is there.
             None => assert_eq!(k, new.len() + 2, "k = {k}: the folder is missing"),
-            Some(s) => panic!("k = {k}: a mix: {:?}", s.keys().collect::<Vec<_>>()),
+            _ => panic!("k = {k}: a mix: {:?}", seeds(&out, &refs)),
         }
-        assert!(!temporaries(p).is_empty() || state.as_ref() == Some(&new), "k = {k}: nothing left to clean");
+        assert!(!temporaries(p).is_empty() || state == Some(Some(2)), "k = {k}: nothing left to clean");
         // The next writer cleans up what the killed one left, and writes a complete folder.
         ok(&run("2", "out", &[]));
-        assert_eq!(contents(&out), new, "k = {k}");
+        assert_eq!(complete_run(&out, &refs), Some(2), "k = {k}");
         assert_eq!(temporaries(p), Vec::<String>::new(), "k = {k}: temporaries left");
     }
     assert!(seen_new, "no abort point after the swap");
@@ -204,16 +238,17 @@ fn a_folder_swap_cut_short_is_rolled_forward() {
     let dir = mc_dir();
     let p = dir.path();
     let args = ["run", "study.toml", "--samples", "6", "--seed", "2", "--out", "out", "--quiet"];
-    ok(&run_in(p, &args, &[]));
-    let new = contents(&p.join("out"));
-    let k = new.len() + 2;
+    ok(&run_in(p, &["run", "study.toml", "--samples", "6", "--seed", "1", "--out", "ref1", "--quiet"], &[]));
+    ok(&run_in(p, &["run", "study.toml", "--samples", "6", "--seed", "2", "--out", "ref2", "--quiet"], &[]));
+    let refs = [contents(&p.join("ref1")), contents(&p.join("ref2"))];
+    let k = refs[1].len() + 2;
     ok(&run_in(p, &["run", "study.toml", "--samples", "6", "--seed", "1", "--out", "out", "--quiet"], &[]));
     let killed = run_in(p, &args, &[("RAILIMPACT_TEST_ABORT_AFTER_FILES", k.to_string())]);
     assert_ne!(killed.status.code(), Some(0));
     assert!(!p.join("out").exists());
     // The next writer to take the lock rolls the finished folder forward.
     let tx = railimpact::io::OutputDir::begin(&p.join("out")).expect("begin");
-    assert_eq!(contents(&p.join("out")), new);
+    assert_eq!(complete_run(&p.join("out"), &refs), Some(2));
     drop(tx);
     assert_eq!(temporaries(p), Vec::<String>::new());
 }
