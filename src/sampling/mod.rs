@@ -64,13 +64,14 @@ impl CaseTable {
         let at = |id: ParamId| ids.iter().position(|&x| x == id);
         if let Some(c) = at(ParamId::Step).or(at(ParamId::TEnd)) {
             let value = |id: ParamId, nominal: f64, i: usize| at(id).map_or(nominal, |c| columns[c][i]);
-            for i in 0..rows {
+            let too_many = (0..rows).find_map(|i| {
                 let step_s = value(ParamId::Step, study.solver.step_s, i);
                 let t_end_s = value(ParamId::TEnd, study.solver.t_end_s, i);
-                if let Some(reason) = crate::limits::check_step_count(step_s, t_end_s) {
-                    let (row, column, value) = (i + 1, names[c].clone(), crate::text::compact(columns[c][i]));
-                    return Err(InputError::BadRow { file: file.to_string(), row, column, value, reason });
-                }
+                crate::limits::check_step_count(step_s, t_end_s).map(|reason| (i, reason))
+            });
+            if let Some((i, reason)) = too_many {
+                let (row, column, value) = (i + 1, names[c].clone(), crate::text::compact(columns[c][i]));
+                return Err(InputError::BadRow { file: file.to_string(), row, column, value, reason });
             }
         }
         Ok(CaseTable { names, ids, columns })
