@@ -21,7 +21,7 @@ fn sens(out: &Path, extra: &[&str]) -> std::process::Output {
         "--seed",
         "3",
         "--bootstrap",
-        "50",
+        "100",
         "--quiet",
     ];
     args.extend(["--out", out.to_str().unwrap(), "--set", SPEED, "--set", MU, "--set", MASS]);

@@ -153,12 +153,14 @@ pub fn outputs_table(
     t
 }
 
-/// Reads a Parquet file written by [`write_table`] back (Float64, UInt64 and Utf8 columns).
+/// Reads a Parquet file written by [`write_table`] back (Float64, UInt64 and Utf8 columns; other
+/// numeric columns as Float64), a regular file of at most 1 GiB.
 pub fn read_parquet(path: &Path) -> Result<Table> {
     use arrow::array::Array;
     use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
     let fail = |reason: String| Error::Output { path: path.to_path_buf(), reason };
-    let f = std::fs::File::open(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
+    let f = crate::limits::open_file(path, crate::limits::CASE_TABLE_MAX_BYTES)
+        .map_err(|problem| crate::error::InputError::File { file: path.display().to_string(), problem })?;
     let reader = ParquetRecordBatchReaderBuilder::try_new(f).map_err(|e| fail(e.to_string()))?;
     let names: Vec<String> = reader.schema().fields().iter().map(|f| f.name().clone()).collect();
     let mut t = Table::default();
