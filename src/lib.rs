@@ -21,10 +21,12 @@ pub mod error;
 pub mod fit;
 pub mod io;
 pub mod kernel;
+pub mod limits;
 pub mod linalg;
 pub mod model;
 pub mod sampling;
 pub mod stats;
 pub mod study;
+pub mod text;
 
 pub use error::{Error, InputError, Result};

@@ -289,7 +289,37 @@ fn parameter_not_a_number() {
 #[test]
 fn untruncated_normal_mass() {
     let s = lower_mass(r#"{ dist = "normal", mean = 28.0, sd = 2.0 }"#);
-    bad_study("normal lading mass", &s, &["`lading.lower.mass_t`", "outside the parameter's range", "> 0"]);
+    bad_study("normal lading mass", &s, &["`lading.lower.mass_t`", "outside the parameter's range", "(0, 10000]"]);
+}
+
+#[test]
+fn speeds_and_masses_are_bounded_above() {
+    // A speed range up to 1e308 km/h would explode the fragility bins; a Weibull of shape 0.01
+    // has an astronomically large top quantile. A lognormal speed whose largest drawable value
+    // stays below 60 km/h is fine.
+    bad_study(
+        "uniform speed to 1e308",
+        &speed(r#"{ dist = "uniform", min = 5.0, max = 1e308 }"#),
+        &["`striking_car.speed_kmh`", "[0, 60]"],
+    );
+    bad_study(
+        "weibull shape 0.01",
+        &speed(r#"{ dist = "weibull", shape = 0.01, scale = 6.0 }"#),
+        &["`striking_car.speed_kmh`", "[0, 60]"],
+    );
+    let curves = std::fs::read_to_string(CURVES).expect("read curves");
+    let ok = common::study_dir(&speed(r#"{ dist = "lognormal", mean = 6.0, cov = 0.2 }"#), &curves);
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_railimpact"))
+        .arg("params")
+        .arg(ok.path().join("study.toml"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "lognormal speed: {}", String::from_utf8_lossy(&out.stderr));
+    bad_study(
+        "mass 1e308 t",
+        &edit(&study(), "mass_t = 22.5", "mass_t = 1e308"),
+        &["`struck_car.mass_t`", "(0, 10000]"],
+    );
 }
 
 #[test]
@@ -301,22 +331,26 @@ fn untruncated_normal_mu() {
 #[test]
 fn uniform_mass_from_minus_one() {
     let s = lower_mass(r#"{ dist = "uniform", min = -1.0, max = 32.0 }"#);
-    bad_study("uniform mass [-1, 32]", &s, &["`lading.lower.mass_t`", "outside the parameter's range", "> 0"]);
+    bad_study("uniform mass [-1, 32]", &s, &["`lading.lower.mass_t`", "outside the parameter's range", "(0, 10000]"]);
 }
 
 /// A mass must be > 0, so a truncation at exactly 0 (which the quantile can reach) is rejected.
 #[test]
 fn truncnormal_mass_from_zero() {
     let s = lower_mass(r#"{ dist = "truncnormal", mean = 28.0, sd = 2.0, min = 0.0, max = 40.0 }"#);
-    bad_study("truncnormal mass [0, 40]", &s, &["`lading.lower.mass_t`", "outside the parameter's range", "> 0"]);
+    bad_study(
+        "truncnormal mass [0, 40]",
+        &s,
+        &["`lading.lower.mass_t`", "outside the parameter's range", "(0, 10000]"],
+    );
     let s = lower_mass(r#"{ dist = "uniform", min = 0.0, max = 32.0 }"#);
-    bad_study("uniform mass [0, 32]", &s, &["`lading.lower.mass_t`", "outside the parameter's range", "> 0"]);
+    bad_study("uniform mass [0, 32]", &s, &["`lading.lower.mass_t`", "outside the parameter's range", "(0, 10000]"]);
 }
 
 #[test]
 fn discrete_speed_with_negative_value() {
     let s = speed(r#"{ dist = "discrete", values = [-1.0, 6.0], weights = [0.5, 0.5] }"#);
-    bad_study("discrete speed -1", &s, &["`striking_car.speed_kmh`", "outside the parameter's range", ">= 0"]);
+    bad_study("discrete speed -1", &s, &["`striking_car.speed_kmh`", "outside the parameter's range", "[0, 60]"]);
 }
 
 #[test]

@@ -142,7 +142,7 @@ fn mass_of_wrong_type() {
 fn striking_car_mass_not_positive() {
     for v in ["0", "0.0", "-92.5"] {
         let s = edit(&study(), "mass_t = 92.5", &format!("mass_t = {v}"));
-        bad_study(&format!("striking_car.mass_t = {v}"), &s, &["striking_car.mass_t", "> 0"]);
+        bad_study(&format!("striking_car.mass_t = {v}"), &s, &["striking_car.mass_t", "(0, 10000]"]);
     }
 }
 
@@ -150,7 +150,7 @@ fn striking_car_mass_not_positive() {
 fn struck_car_mass_not_positive() {
     for v in ["0", "-22.5"] {
         let s = edit(&study(), "mass_t = 22.5", &format!("mass_t = {v}"));
-        bad_study(&format!("struck_car.mass_t = {v}"), &s, &["struck_car.mass_t", "> 0"]);
+        bad_study(&format!("struck_car.mass_t = {v}"), &s, &["struck_car.mass_t", "(0, 10000]"]);
     }
 }
 
@@ -160,7 +160,7 @@ fn lading_mass_not_positive() {
         let header = format!("[lading.{lading}]\n");
         let s = edit(&study(), &format!("{header}mass_t = 30.0"), &format!("{header}mass_t = {v}"));
         let key = format!("lading.{lading}.mass_t");
-        bad_study(&format!("{key} = {v}"), &s, &[&key, "> 0"]);
+        bad_study(&format!("{key} = {v}"), &s, &[&key, "(0, 10000]"]);
     }
 }
 
@@ -205,8 +205,22 @@ fn friction_switching_speed_not_positive() {
         bad_study(
             &format!("solver.friction_switching_speed_m_s = {v}"),
             &s,
-            &["solver.friction_switching_speed_m_s", "> 0"],
+            &["solver.friction_switching_speed_m_s", "(0, 0.01]"],
         );
+    }
+    // A switching speed near the impact speed made friction a viscous damper and the rest test
+    // report `ok` while the ladings still slid (0.29 m/s against 2.02 m/s at v0 = 10 m/s).
+    for v in ["10", "0.5", "0.011"] {
+        bad_args(
+            &format!("--set solver.friction_switching_speed_m_s={v}"),
+            &["--set", &format!("solver.friction_switching_speed_m_s={v}")],
+            &["solver.friction_switching_speed_m_s", "(0, 0.01]", "eq. 4.4"],
+        );
+    }
+    for (key, v) in
+        [("striking_car.speed_kmh", "61"), ("striking_car.speed_kmh", "1e308"), ("struck_car.speed_kmh", "-70")]
+    {
+        bad_args(&format!("--set {key}={v}"), &["--set", &format!("{key}={v}")], &[key, "60]"]);
     }
 }
 
@@ -294,7 +308,7 @@ fn set_bad_value() {
     bad_args(
         "--set striking_car.mass_t=-1",
         &["--set", "striking_car.mass_t=-1"],
-        &["striking_car.mass_t", "--set", "> 0"],
+        &["striking_car.mass_t", "--set", "(0, 10000]"],
     );
     bad_args("--set lading.upper.mu=nan", &["--set", "lading.upper.mu=nan"], &["lading.upper.mu", "--set", "finite"]);
     bad_args(

@@ -201,7 +201,7 @@ fn eval_refuses_bad_tables_naming_column_and_row() {
         ("text.csv", "striking_car.speed_kmh\nfast\n", &["row 1", "striking_car.speed_kmh", "not a number"][..]),
         ("empty.csv", "", &["empty"][..]),
         ("header_only.csv", "striking_car.speed_kmh\n", &["empty"][..]),
-        ("negative_mass.csv", "lading.upper.mass_t\n20\n-5\n", &["row 2", "lading.upper.mass_t", "> 0"][..]),
+        ("negative_mass.csv", "lading.upper.mass_t\n20\n-5\n", &["row 2", "lading.upper.mass_t", "(0, 10000]"][..]),
         ("twice.csv", "lading.upper.mu,lading.upper.mu\n0.3,0.3\n", &["twice"][..]),
     ];
     for (name, text, needles) in bad {

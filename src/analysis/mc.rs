@@ -383,11 +383,13 @@ pub fn fragility_table(rows: &[FragilityRow]) -> Table {
     t
 }
 
-/// Writes a run's files into `dir` (each atomically); `run.json` records the digest of the
-/// `cases.parquet` bytes it was written with.
+/// Writes a run's files into `dir` as a unit ([`crate::io::OutputDir`]); `run.json` records the
+/// digest of the `cases.parquet` bytes it was written with.
 pub fn write_run(dir: &Path, run: &McRun) -> Result<()> {
     use crate::io::table::to_parquet;
     use crate::io::write_table;
+    let tx = crate::io::OutputDir::begin(dir)?;
+    let dir = tx.path();
     let cases_path = dir.join("cases.parquet");
     let bytes = to_parquet(&run.cases).map_err(|source| Error::Parquet { path: cases_path.clone(), source })?;
     write_atomic(&cases_path, &bytes)?;
@@ -396,7 +398,8 @@ pub fn write_run(dir: &Path, run: &McRun) -> Result<()> {
     let facts = RunFacts { cases_digest: crate::digest::digest(&bytes), ..run.facts.clone() };
     let json = serde_json::to_string_pretty(&facts).expect("facts serialise");
     write_atomic(&dir.join("run.json"), json.as_bytes())?;
-    super::report::write_summary(dir, run)
+    super::report::write_summary(dir, run)?;
+    tx.commit()
 }
 
 /// The first fact in which shard `f` differs from shard `first` of the same run, if any.

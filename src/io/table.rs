@@ -2,6 +2,7 @@
 //! atomically (a temporary file in the same folder, then a rename), so an interrupted run never
 //! leaves a truncated file under the final name.
 
+pub use super::output::write_atomic;
 use crate::error::{Error, Result};
 use crate::kernel::CaseOutputs;
 use crate::model::system::Topology;
@@ -11,8 +12,7 @@ use arrow::record_batch::RecordBatch;
 use parquet::arrow::ArrowWriter;
 use parquet::basic::Compression;
 use parquet::file::properties::WriterProperties;
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Arc;
 
 /// One column of values.
@@ -69,30 +69,6 @@ impl Table {
     pub fn column(&self, name: &str) -> Option<&Column> {
         self.names.iter().position(|n| n == name).map(|i| &self.columns[i])
     }
-}
-
-/// Writes `bytes` to `path` through a temporary file and a rename.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let io = |source| Error::Io { path: path.to_path_buf(), source };
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(io)?;
-    }
-    let tmp = temporary_name(path);
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result.map_err(io)
-}
-
-fn temporary_name(path: &Path) -> PathBuf {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
 }
 
 /// CSV text of a table (header row, then one row per record).
@@ -178,12 +154,14 @@ pub fn outputs_table(
     t
 }
 
-/// Reads a Parquet file written by [`write_table`] back (Float64, UInt64 and Utf8 columns).
+/// Reads a Parquet file written by [`write_table`] back (Float64, UInt64 and Utf8 columns; other
+/// numeric columns as Float64), a regular file of at most 1 GiB.
 pub fn read_parquet(path: &Path) -> Result<Table> {
     use arrow::array::Array;
     use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
     let fail = |reason: String| Error::Output { path: path.to_path_buf(), reason };
-    let f = std::fs::File::open(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
+    let f = crate::limits::open_file(path, crate::limits::CASE_TABLE_MAX_BYTES)
+        .map_err(|problem| crate::error::InputError::File { file: path.display().to_string(), problem })?;
     let parquet = |source| Error::Parquet { path: path.to_path_buf(), source };
     let reader = ParquetRecordBatchReaderBuilder::try_new(f).map_err(parquet)?;
     let names: Vec<String> = reader.schema().fields().iter().map(|f| f.name().clone()).collect();
@@ -199,6 +177,8 @@ pub fn read_parquet(path: &Path) -> Result<Table> {
                 Column::U64(a.values().to_vec())
             } else if let Some(a) = any.downcast_ref::<StringArray>() {
                 Column::Str((0..a.len()).map(|i| a.value(i).to_string()).collect())
+            } else if let Some(v) = super::case_file::numeric_values(col.as_ref()) {
+                Column::F64(v)
             } else {
                 return Err(fail(format!("column `{}` has unsupported type {}", names[c], col.data_type())));
             };

@@ -18,7 +18,6 @@ use super::case::{run, Control, NoObserver, Track};
 use super::outputs::CaseOutputs;
 use super::rk4::Workspace;
 use super::setup::Setup;
-use crate::error::Error;
 use crate::model::gear::GearLaw;
 use crate::model::system::Params;
 use crate::model::Lane;
@@ -112,6 +111,14 @@ fn has_avx2() -> bool {
     std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("avx")
 }
 
+/// The worker pool could not be built.
+#[derive(Debug, thiserror::Error)]
+#[error("cannot start {threads} worker threads: {source}")]
+pub struct PoolError {
+    pub threads: usize,
+    pub source: rayon::ThreadPoolBuildError,
+}
+
 /// How a batch is run.
 #[derive(Debug, Clone)]
 pub struct BatchOptions {
@@ -136,14 +143,14 @@ impl Default for BatchOptions {
 
 impl BatchOptions {
     /// Default options with a pool of `threads` workers (`None`: all cores).
-    pub fn with_threads(threads: Option<usize>) -> Result<Self, Error> {
+    pub fn with_threads(threads: Option<usize>) -> Result<Self, PoolError> {
         let pool = match threads {
             None => None,
             Some(t) => Some(Arc::new(
                 rayon::ThreadPoolBuilder::new()
                     .num_threads(t)
                     .build()
-                    .map_err(|source| Error::ThreadPool { threads: t, source })?,
+                    .map_err(|source| PoolError { threads: t, source })?,
             )),
         };
         Ok(BatchOptions { pool, ..Default::default() })

@@ -44,9 +44,16 @@ pub struct Design {
     n: usize,
 }
 
-fn uniform_open(rng: &mut ChaCha20Rng) -> f64 {
-    // (k + 1/2) / 2^53 for a 53-bit k: strictly inside (0, 1), so every quantile is finite.
-    ((rng.next_u64() >> 11) as f64 + 0.5) * (1.0 / (1u64 << 53) as f64)
+/// The largest uniform number [`Design`] draws, `1 − 2⁻⁵³` (the largest `f64` below 1): the
+/// largest value an input with an unbounded upper tail can take is its quantile there.
+pub const U_MAX: f64 = 1.0 - f64::EPSILON / 2.0;
+
+/// One uniform number in (0, 1) from `rng`.
+pub fn uniform_open(rng: &mut ChaCha20Rng) -> f64 {
+    // (k + 1/2) / 2^53 for a 53-bit k: inside (0, 1), so every quantile is finite. For the
+    // largest k, 2^53 − 1/2 rounds to 2^53 and the product to exactly 1: clamped to U_MAX (the
+    // only value this changes).
+    (((rng.next_u64() >> 11) as f64 + 0.5) * (1.0 / (1u64 << 53) as f64)).min(U_MAX)
 }
 
 impl Design {

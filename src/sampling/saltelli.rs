@@ -7,13 +7,14 @@
 //! error is the ordinary Monte Carlo `O(N^-1/2)`, which the bootstrap intervals report. Values are
 //! in (0, 1); map them through each input's quantile function.
 
-use rand::{Rng, SeedableRng};
+use super::design::uniform_open;
+use rand::SeedableRng;
 use rand_chacha::ChaCha20Rng;
 
 fn uniforms(seed: u64, stream: u64, d: usize) -> Vec<f64> {
     let mut rng = ChaCha20Rng::seed_from_u64(seed);
     rng.set_stream(stream);
-    (0..d).map(|_| ((rng.next_u64() >> 11) as f64 + 0.5) * (1.0 / (1u64 << 53) as f64)).collect()
+    (0..d).map(|_| uniform_open(&mut rng)).collect()
 }
 
 /// Row `k` of block `j` in run order: `k = 0` is `A_j`, `k = 1` is `B_j`, `k = 2 + i` is

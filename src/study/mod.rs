@@ -6,6 +6,7 @@
 //! its dotted path in the file (`striking_car.speed_kmh`, `lading.upper.mu`). Every error names
 //! the file (or `--set`), the key and the value; see [`crate::error::InputError`].
 
+mod bounds;
 pub mod cases;
 pub mod curves;
 mod elements;

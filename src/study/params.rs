@@ -6,6 +6,7 @@
 //! table, in its model file, gives the unit, the range and the factor to SI). This is what
 //! `railimpact params` lists and what the columns of an `eval` case table name.
 
+use super::bounds;
 use super::curves::KMH;
 use super::Study;
 use crate::model::param::Range;
@@ -50,8 +51,12 @@ impl Study {
     pub fn range(&self, id: ParamId) -> Range {
         use ParamId::*;
         match id {
-            StrikingSpeed | SettleTime => Range::NON_NEGATIVE,
-            StruckSpeed => Range::ANY,
+            StrikingMass | StruckMass | LadingMass(_) => bounds::MASS_T,
+            StrikingSpeed => bounds::SPEED_KMH,
+            StruckSpeed => bounds::SIGNED_SPEED_KMH,
+            LoopSpeed => bounds::LOOP_SPEED_KMH,
+            FrictionSwitchingSpeed => bounds::V0_M_S,
+            SettleTime => Range::NON_NEGATIVE,
             Element { element, param } => self.elements[element].kind.params()[param].range,
             _ => Range::POSITIVE,
         }

@@ -1,8 +1,9 @@
 //! From TOML text (plus `--set` overrides) to a validated [`Study`].
 
+use super::bounds;
 use super::curves::{read_curves, KMH};
 use super::elements;
-use super::reader::{any_finite, non_negative, positive, Reader};
+use super::reader::{non_negative, positive, Reader};
 use super::{Car, DraftGear, Lading, Solver, Study};
 use crate::error::InputError;
 use std::collections::BTreeSet;
@@ -26,8 +27,8 @@ pub mod defaults {
 /// Reads `path`, applies `overrides` (`NAME=VALUE`, in order) and validates.
 pub fn load_study(path: &Path, overrides: &[String]) -> Result<Study, InputError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| InputError::Unreadable { file: file.clone(), reason: e.to_string() })?;
+    let text = crate::limits::read_text(path, crate::limits::TEXT_FILE_MAX_BYTES)
+        .map_err(|problem| InputError::File { file: file.clone(), problem })?;
     let dir = path.parent().unwrap_or(Path::new("."));
     parse_study(&text, &file, dir, overrides)
 }
@@ -105,14 +106,14 @@ fn read_root(root: &Reader, dir: &Path) -> Result<Study, InputError> {
     let title = root.string("title")?.unwrap_or("").to_string();
     let striking = root.table("striking_car")?.ok_or_else(|| root.missing("striking_car"))?;
     let striking_car = Car {
-        mass_kg: striking.checked("mass_t", None, positive)? * 1e3,
-        speed_m_s: striking.checked("speed_kmh", None, non_negative)? * KMH,
+        mass_kg: striking.checked("mass_t", None, bounds::mass_t)? * 1e3,
+        speed_m_s: striking.checked("speed_kmh", None, bounds::speed_kmh)? * KMH,
     };
     striking.finish(&["mass_t", "speed_kmh"])?;
     let struck = root.table("struck_car")?.ok_or_else(|| root.missing("struck_car"))?;
     let struck_car = Car {
-        mass_kg: struck.checked("mass_t", None, positive)? * 1e3,
-        speed_m_s: struck.checked("speed_kmh", Some(0.0), any_finite)? * KMH,
+        mass_kg: struck.checked("mass_t", None, bounds::mass_t)? * 1e3,
+        speed_m_s: struck.checked("speed_kmh", Some(0.0), bounds::signed_speed_kmh)? * KMH,
     };
     struck.finish(&["mass_t", "speed_kmh"])?;
 
@@ -167,12 +168,8 @@ fn read_ladings(t: &Reader) -> Result<(Vec<Lading>, Vec<super::ElementInput>), I
     let mut ladings = Vec::new();
     let mut contacts = Vec::new();
     for (name, value) in t.entries() {
-        if name.is_empty() || name.contains('.') || ["striking_car", "struck_car"].contains(&name.as_str()) {
-            return Err(t.bad(
-                name,
-                value,
-                "is not a usable lading name: it must be non-empty, without dots, and not `striking_car` or `struck_car`",
-            ));
+        if let Some(reason) = super::reader::name_problem(name) {
+            return Err(t.bad(name, &Value::String(name.clone()), reason));
         }
         let l = t.table(name)?.ok_or_else(|| t.bad(name, value, "must be a table"))?;
         let on = l.required_string("on")?;
@@ -182,7 +179,7 @@ fn read_ladings(t: &Reader) -> Result<(Vec<Lading>, Vec<super::ElementInput>), I
         if support == 2 + ladings.len() {
             return Err(l.bad("on", &Value::String(on.into()), "a lading cannot stand on itself"));
         }
-        let lading = Lading { name: name.clone(), mass_kg: l.checked("mass_t", None, positive)? * 1e3, support };
+        let lading = Lading { name: name.clone(), mass_kg: l.checked("mass_t", None, bounds::mass_t)? * 1e3, support };
         contacts.push(elements::contact(&l, &lading, ladings.len())?);
         ladings.push(lading);
         l.finish(&elements::lading_keys())?;
@@ -220,7 +217,7 @@ fn read_solver(t: &Reader) -> Result<Solver, InputError> {
         friction_switching_speed_m_s: t.checked(
             "friction_switching_speed_m_s",
             Some(FRICTION_SWITCHING_SPEED_M_S),
-            positive,
+            bounds::v0_m_s,
         )?,
         t_end_s: t.checked("t_end_s", Some(T_END_S), positive)?,
         settle_time_s: t.checked("settle_time_s", Some(SETTLE_TIME_S), non_negative)?,
@@ -233,6 +230,15 @@ fn read_solver(t: &Reader) -> Result<Solver, InputError> {
         let v = Value::Float(s.step_s);
         return Err(t.bad("step_s", &v, "must not exceed solver.t_end_s"));
     }
+    if let Some(reason) = crate::limits::check_step_count(s.step_s, s.t_end_s) {
+        // Blame t_end_s when only it came from --set.
+        let (key, v) = if t.overridden("t_end_s") && !t.overridden("step_s") {
+            ("t_end_s", s.t_end_s)
+        } else {
+            ("step_s", s.step_s)
+        };
+        return Err(t.bad(key, &Value::Float(v), &reason));
+    }
     Ok(s)
 }
 
@@ -242,18 +248,15 @@ fn read_gear(t: &Reader, dir: &Path) -> Result<DraftGear, InputError> {
         ["curves", "loop_speed_kmh", "solid_travel_mm", "solid_stiffness_n_per_m", "switching_speed_m_s"];
     let curves = t.required_string("curves")?;
     let curves_path = dir.join(curves);
-    if !curves_path.is_file() {
-        return Err(t.bad(
-            "curves",
-            &Value::String(curves.into()),
-            &format!("no such file: {}", curves_path.display()),
-        ));
+    if let Err(problem) = crate::limits::check_input_file(&curves_path, crate::limits::TEXT_FILE_MAX_BYTES) {
+        let reason = format!("{}: {problem}", curves_path.display());
+        return Err(t.bad("curves", &Value::String(curves.into()), &reason));
     }
     let loops = read_curves(&curves_path)?;
     let g = DraftGear {
         curves_path,
         loops,
-        loop_speed_m_s: t.checked_opt("loop_speed_kmh", positive)?.map(|v| v * KMH),
+        loop_speed_m_s: t.checked_opt("loop_speed_kmh", bounds::loop_speed_kmh)?.map(|v| v * KMH),
         solid_travel_m: t.checked_opt("solid_travel_mm", positive)?.map(|v| v * 1e-3),
         solid_stiffness_n_per_m: t.checked("solid_stiffness_n_per_m", Some(SOLID_STIFFNESS_N_PER_M), positive)?,
         switching_speed_m_s: t.checked("switching_speed_m_s", Some(GEAR_SWITCHING_SPEED_M_S), positive)?,
