@@ -80,3 +80,26 @@ fn correlated_inputs_are_refused() {
     assert!(err.contains("independent") && err.lines().count() == 1, "{err}");
     assert!(!out.exists());
 }
+
+#[test]
+fn an_input_without_effect_gets_a_note_and_no_indices() {
+    // The trace sampling interval changes no output: its AB runs equal their A runs exactly.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s");
+    let o = sens(&out, &["--set", "solver.output_interval_s={ dist = \"uniform\", min = 0.001, max = 0.002 }"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("No effect: `solver.output_interval_s`"), "{report}");
+    let text = |f: &str| {
+        let t = railimpact::io::table::read_parquet(&out.join(f)).unwrap();
+        match t.column("parameter") {
+            Some(railimpact::io::Column::Str(p)) => p.clone(),
+            _ => panic!("no parameter column in {f}"),
+        }
+    };
+    for f in ["sobol.parquet", "regression.parquet"] {
+        let params = text(f);
+        assert!(!params.iter().any(|p| p == "solver.output_interval_s"), "{f} has rows for the input without effect");
+        assert!(params.iter().any(|p| p == "striking_car.speed_kmh"), "{f} keeps the inputs with an effect");
+    }
+}

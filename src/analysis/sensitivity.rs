@@ -44,6 +44,16 @@ pub struct QuantityIndices {
     /// `None`: the quantity does not vary over the design.
     pub sobol: Option<Vec<SobolIndex>>,
     pub regression: Option<Regression>,
+    /// Per input: it has no effect on the quantity (every `AB⁽ⁱ⁾` run gave exactly the output of
+    /// its `A` run). Such an input gets a note and no indices, like a quantity that does not vary.
+    pub no_effect: Vec<bool>,
+}
+
+impl QuantityIndices {
+    /// Whether input `i` gets indices for this quantity.
+    pub fn has_indices(&self, i: usize) -> bool {
+        self.sobol.is_some() && !self.no_effect[i]
+    }
 }
 
 /// A finished sensitivity run.
@@ -138,7 +148,9 @@ fn indices_of(
     let rows: Vec<usize> = blocks.iter().flat_map(|&j| [j * (d + 2), j * (d + 2) + 1]).collect();
     let xs: Vec<Vec<f64>> = x.iter().map(|c| rows.iter().map(|&r| c[r]).collect()).collect();
     let ys: Vec<f64> = rows.iter().map(|&r| y[r]).collect();
-    QuantityIndices { quantity, sobol, regression: regression(&xs, &ys) }
+    let fa = at(0);
+    let no_effect = fab.iter().map(|f| f.iter().zip(&fa).all(|(u, v)| u.to_bits() == v.to_bits())).collect();
+    QuantityIndices { quantity, sobol, regression: regression(&xs, &ys), no_effect }
 }
 
 /// `sobol.parquet`'s table: one row per quantity and parameter, varying quantities only.
@@ -147,7 +159,10 @@ pub fn sobol_table(run: &SensRun) -> Table {
     let (mut q, mut p) = (Vec::new(), Vec::new());
     for qi in &run.quantities {
         let Some(s) = &qi.sobol else { continue };
-        for ((name, _), ix) in run.parameters.iter().zip(s) {
+        for (i, ((name, _), ix)) in run.parameters.iter().zip(s).enumerate() {
+            if !qi.has_indices(i) {
+                continue;
+            }
             q.push(qi.quantity.clone());
             p.push(name.clone());
             for (c, v) in cols.iter_mut().zip([ix.s1, ix.s1_low, ix.s1_high, ix.st, ix.st_low, ix.st_high]) {
@@ -170,6 +185,9 @@ pub fn regression_table(run: &SensRun) -> Table {
     for qi in &run.quantities {
         let Some(r) = &qi.regression else { continue };
         for (i, (name, _)) in run.parameters.iter().enumerate() {
+            if !qi.has_indices(i) {
+                continue;
+            }
             q.push(qi.quantity.clone());
             p.push(name.clone());
             src.push(r.src[i]);
@@ -205,8 +223,14 @@ pub fn write_report(dir: &Path, run: &SensRun) -> Result<()> {
                 y_label: "index".into(),
                 categories: short.clone(),
                 series: vec![
-                    ("S1".into(), s.iter().map(|x| x.s1).collect()),
-                    ("ST".into(), s.iter().map(|x| x.st).collect()),
+                    (
+                        "S1".into(),
+                        s.iter().enumerate().map(|(i, x)| if qi.has_indices(i) { x.s1 } else { 0.0 }).collect(),
+                    ),
+                    (
+                        "ST".into(),
+                        s.iter().enumerate().map(|(i, x)| if qi.has_indices(i) { x.st } else { 0.0 }).collect(),
+                    ),
                 ],
             })
         })
@@ -233,7 +257,13 @@ pub fn write_report(dir: &Path, run: &SensRun) -> Result<()> {
             s,
             "| parameter | S1 | S1 interval | ST | ST interval | SRC | SRRC |\n|---|---|---|---|---|---|---|"
         );
+        let mut without = Vec::new();
         for (i, (n, _)) in run.parameters.iter().enumerate() {
+            if !qi.has_indices(i) {
+                without.push(format!("`{}`", md(n)));
+                let _ = writeln!(s, "| `{}` | – | – | – | – | – | – |", md(n));
+                continue;
+            }
             let x = &sob[i];
             let (src, srrc) = qi.regression.as_ref().map_or((f64::NAN, f64::NAN), |r| (r.src[i], r.srrc[i]));
             let _ = writeln!(
@@ -248,6 +278,13 @@ pub fn write_report(dir: &Path, run: &SensRun) -> Result<()> {
                 x.st_high,
                 src,
                 srrc
+            );
+        }
+        if !without.is_empty() {
+            let _ = writeln!(
+                s,
+                "\nNo effect: {} (every run with it changed gave exactly the output of its base run), so no indices.",
+                without.join(", ")
             );
         }
         let _ = writeln!(s, "\n{}\n", reading(run, qi, sob));
@@ -274,7 +311,10 @@ pub fn write_report(dir: &Path, run: &SensRun) -> Result<()> {
 
 /// A plain-language reading of one quantity's indices.
 fn reading(run: &SensRun, qi: &QuantityIndices, sob: &[SobolIndex]) -> String {
-    let mut order: Vec<usize> = (0..sob.len()).collect();
+    let mut order: Vec<usize> = (0..sob.len()).filter(|&i| qi.has_indices(i)).collect();
+    if order.is_empty() {
+        return "No input has an effect on it.".into();
+    }
     order.sort_by(|&a, &b| sob[b].st.total_cmp(&sob[a].st));
     let name = |i: usize| crate::text::markdown(&run.parameters[i].0);
     let lead = order[0];
@@ -299,7 +339,7 @@ fn reading(run: &SensRun, qi: &QuantityIndices, sob: &[SobolIndex]) -> String {
             negligible.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", ")
         );
     }
-    let s1_sum: f64 = sob.iter().map(|x| x.s1).sum();
+    let s1_sum: f64 = order.iter().map(|&i| sob[i].s1).sum();
     let _ = write!(t, " The first-order indices add up to {s1_sum:.2}");
     t.push_str(if s1_sum > 0.85 {
         ": the inputs act mostly additively."

@@ -165,6 +165,17 @@ pub fn read_parquet(path: &Path) -> Result<Table> {
     let parquet = |source| Error::Parquet { path: path.to_path_buf(), source };
     let reader = ParquetRecordBatchReaderBuilder::try_new(f).map_err(parquet)?;
     let names: Vec<String> = reader.schema().fields().iter().map(|f| f.name().clone()).collect();
+    // A table of no rows has no batches: its columns take their type from the schema.
+    let empty: Vec<Column> = reader
+        .schema()
+        .fields()
+        .iter()
+        .map(|f| match f.data_type() {
+            DataType::UInt64 => Column::U64(Vec::new()),
+            DataType::Utf8 => Column::Str(Vec::new()),
+            _ => Column::F64(Vec::new()),
+        })
+        .collect();
     let mut t = Table::default();
     let mut columns: Vec<Option<Column>> = vec![None; names.len()];
     for batch in reader.build().map_err(parquet)? {
@@ -200,8 +211,8 @@ pub fn read_parquet(path: &Path) -> Result<Table> {
             });
         }
     }
-    for (n, c) in names.into_iter().zip(columns) {
-        t.push(n, c.unwrap_or(Column::F64(Vec::new())));
+    for ((n, c), e) in names.into_iter().zip(columns).zip(empty) {
+        t.push(n, c.unwrap_or(e));
     }
     Ok(t)
 }

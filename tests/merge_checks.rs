@@ -1,0 +1,126 @@
+//! `merge` refuses shards that do not belong together, naming the shard and what differs; an
+//! empty shard is valid; sample counts that cannot be held are refused at once.
+
+mod common;
+
+use std::path::Path;
+use std::process::{Command, Output};
+use std::time::Instant;
+
+const STUDY: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/studies/gondola_double_stack_mc.toml");
+
+fn railimpact(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_railimpact")).args(args).output().expect("run railimpact")
+}
+
+/// Shard `k` of `m` of a 40-case run at a coarse step, with extra `--set`s.
+fn shard(dir: &Path, k: usize, m: usize, samples: &str, set: &[&str]) -> String {
+    let out = dir.join(format!("s{k}"));
+    let shard = format!("{k}/{m}");
+    let mut args = vec!["run", STUDY, "--samples", samples, "--seed", "4", "--shard", &shard, "--quiet"];
+    let o = out.to_str().unwrap().to_string();
+    args.extend(["--out", &o, "--set", "solver.step_s=1e-4"]);
+    for s in set {
+        args.extend(["--set", s]);
+    }
+    let r = railimpact(&args);
+    assert!(r.status.success(), "shard {k}/{m}: {}", String::from_utf8_lossy(&r.stderr));
+    o
+}
+
+fn merge(dirs: &[&str], out: &Path) -> Output {
+    let mut args = vec!["merge"];
+    args.extend(dirs);
+    let o = out.to_str().unwrap().to_string();
+    args.extend(["--out", &o]);
+    railimpact(&args)
+}
+
+#[test]
+fn shards_of_different_models_are_refused_naming_the_shard_and_what_differs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let (a, b) = (shard(d, 1, 2, "40", &[]), shard(d, 2, 2, "40", &[]));
+    let out = d.join("merged");
+    assert!(merge(&[&a, &b], &out).status.success());
+    for (case, set) in [("struck car mass", "struck_car.mass_t=40"), ("t_end", "solver.t_end_s=3")] {
+        let other = tmp.path().join(case.replace(' ', "_"));
+        std::fs::create_dir_all(&other).unwrap();
+        let b2 = shard(&other, 2, 2, "40", &[set]);
+        let r = merge(&[&a, &b2], &d.join("m2"));
+        common::assert_refused(case, &r, &[&b2, "model digest"], &["panicked"]);
+        assert!(!d.join("m2").exists(), "{case}: nothing written");
+    }
+    // Another seed: its run.json says so.
+    let other = d.join("seed");
+    let r = railimpact(&[
+        "run",
+        STUDY,
+        "--samples",
+        "40",
+        "--seed",
+        "5",
+        "--shard",
+        "2/2",
+        "--quiet",
+        "--out",
+        other.to_str().unwrap(),
+        "--set",
+        "solver.step_s=1e-4",
+    ]);
+    assert!(r.status.success());
+    common::assert_refused("seed", &merge(&[&a, other.to_str().unwrap()], &d.join("m3")), &["seed"], &[]);
+}
+
+#[test]
+fn a_shard_holding_another_shards_cases_or_missing_one_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let (a, b, c) = (shard(d, 1, 3, "30", &[]), shard(d, 2, 3, "30", &[]), shard(d, 3, 3, "30", &[]));
+    common::assert_refused("missing", &merge(&[&a, &c], &d.join("m")), &["missing", "2"], &[]);
+    std::fs::copy(Path::new(&a).join("cases.parquet"), Path::new(&b).join("cases.parquet")).unwrap();
+    common::assert_refused("copied cases", &merge(&[&a, &b, &c], &d.join("m")), &[&b, "cases.parquet"], &[]);
+    assert!(!d.join("m").exists());
+}
+
+#[test]
+fn an_empty_shard_is_valid_and_merges_to_the_unsharded_files() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let shards: Vec<String> = (1..=5).map(|k| shard(d, k, 5, "3", &[])).collect();
+    let refs: Vec<&str> = shards.iter().map(String::as_str).collect();
+    let merged = d.join("merged");
+    let r = merge(&refs, &merged);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let whole = d.join("whole");
+    let r = railimpact(&[
+        "run",
+        STUDY,
+        "--samples",
+        "3",
+        "--seed",
+        "4",
+        "--quiet",
+        "--out",
+        whole.to_str().unwrap(),
+        "--set",
+        "solver.step_s=1e-4",
+    ]);
+    assert!(r.status.success());
+    for f in ["cases.parquet", "exceedance.parquet", "fragility.parquet"] {
+        assert!(std::fs::read(merged.join(f)).unwrap() == std::fs::read(whole.join(f)).unwrap(), "{f} differs");
+    }
+}
+
+#[test]
+fn sample_counts_that_cannot_be_held_are_refused_at_once() {
+    for n in ["18446744073709551615", "1000000000000"] {
+        let tmp = tempfile::tempdir().unwrap();
+        let out = tmp.path().join("o");
+        let started = Instant::now();
+        let r = railimpact(&["run", STUDY, "--samples", n, "--seed", "1", "--out", out.to_str().unwrap()]);
+        common::assert_refused(n, &r, &["--samples", "--shard"], &["panicked"]);
+        assert!(started.elapsed().as_secs_f64() < 5.0, "refused in {:?}", started.elapsed());
+        assert!(!out.exists());
+    }
+}
