@@ -77,15 +77,21 @@ pub fn open_file(path: &Path, max_bytes: u64) -> Result<std::fs::File, FileProbl
     Ok(f)
 }
 
-/// Reads a regular file of at most `max_bytes` as UTF-8 text, without a leading byte-order mark.
-/// Memory stays bounded by `max_bytes` even if the file grows while it is read.
-pub fn read_text(path: &Path, max_bytes: u64) -> Result<String, FileProblem> {
+/// Reads a regular file of at most `max_bytes`. Memory stays bounded by `max_bytes` even if the
+/// file grows while it is read.
+pub fn read_bytes(path: &Path, max_bytes: u64) -> Result<Vec<u8>, FileProblem> {
     let f = open_file(path, max_bytes)?;
     let mut bytes = Vec::new();
     f.take(max_bytes + 1).read_to_end(&mut bytes).map_err(|e| problem_of(&e))?;
     if bytes.len() as u64 > max_bytes {
         return Err(FileProblem::TooLarge { limit_bytes: max_bytes });
     }
+    Ok(bytes)
+}
+
+/// Reads a regular file of at most `max_bytes` as UTF-8 text, without a leading byte-order mark.
+pub fn read_text(path: &Path, max_bytes: u64) -> Result<String, FileProblem> {
+    let bytes = read_bytes(path, max_bytes)?;
     let text = String::from_utf8(bytes).map_err(|_| FileProblem::NotUtf8)?;
     Ok(match text.strip_prefix('\u{feff}') {
         Some(rest) => rest.to_string(),

@@ -117,10 +117,16 @@ fn sample_counts_that_cannot_be_held_are_refused_at_once() {
     for n in ["18446744073709551615", "1000000000000"] {
         let tmp = tempfile::tempdir().unwrap();
         let out = tmp.path().join("o");
-        let started = Instant::now();
-        let r = railimpact(&["run", STUDY, "--samples", n, "--seed", "1", "--out", out.to_str().unwrap()]);
-        common::assert_refused(n, &r, &["--samples", "--shard"], &["panicked"]);
-        assert!(started.elapsed().as_secs_f64() < 5.0, "refused in {:?}", started.elapsed());
+        // The fastest of three tries: a busy machine slows process start-up, not the refusal.
+        let fastest = (0..3)
+            .map(|_| {
+                let started = Instant::now();
+                let r = railimpact(&["run", STUDY, "--samples", n, "--seed", "1", "--out", out.to_str().unwrap()]);
+                common::assert_refused(n, &r, &["--samples", "--shard"], &["panicked"]);
+                started.elapsed().as_secs_f64()
+            })
+            .fold(f64::INFINITY, f64::min);
+        assert!(fastest < 1.0, "refused in {fastest} s");
         assert!(!out.exists());
     }
 }

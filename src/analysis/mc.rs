@@ -428,7 +428,8 @@ fn differs(f: &RunFacts, first: &RunFacts) -> Option<&'static str> {
 fn shard_cases(d: &Path, f: &RunFacts) -> Result<Table> {
     let bad = |reason: String| -> Error { InputError::BadShard { shard: d.display().to_string(), reason }.into() };
     let path = d.join("cases.parquet");
-    let bytes = std::fs::read(&path).map_err(|source| Error::Io { path: path.clone(), source })?;
+    let bytes = crate::limits::read_bytes(&path, crate::limits::CASE_TABLE_MAX_BYTES)
+        .map_err(|problem| InputError::File { file: path.display().to_string(), problem })?;
     if crate::digest::digest(&bytes) != f.cases_digest {
         return Err(bad("cases.parquet is not the file this shard's run.json was written with (another shard's, another run's, or altered)".into()));
     }
@@ -456,8 +457,8 @@ pub fn merge(dirs: &[&Path]) -> Result<McRun> {
     let mut shards: Vec<(RunFacts, &Path)> = Vec::new();
     for &d in dirs {
         let path = d.join("run.json");
-        let text = std::fs::read_to_string(&path)
-            .map_err(|e| InputError::Unreadable { file: path.display().to_string(), reason: e.to_string() })?;
+        let text = crate::limits::read_text(&path, crate::limits::TEXT_FILE_MAX_BYTES)
+            .map_err(|problem| InputError::File { file: path.display().to_string(), problem })?;
         let facts: RunFacts = serde_json::from_str(&text)
             .map_err(|e| InputError::BadShard { shard: name(d), reason: format!("run.json: {e}") })?;
         if facts.shard.is_none() {
