@@ -1,4 +1,5 @@
-//! Non-negative least squares, `min ||A x - b||₂ subject to x >= 0`.
+//! Least squares, a leaf module shared by the gear fit and the regression indices: ordinary
+//! (`lstsq`) and non-negative, `min ||A x - b||₂ subject to x >= 0` (`nnls`).
 //!
 //! The Lawson–Hanson active-set method (Lawson & Hanson, *Solving Least Squares Problems*, 1974,
 //! ch. 23). Each inner least-squares problem on the passive set is solved by a column-pivoted QR
@@ -43,10 +44,14 @@ pub fn nnls(a: &[Vec<f64>], b: &[f64]) -> NnlsSolution {
         let Some(j) = candidate else { break };
         passive[j] = true;
         iterations += 1;
-        loop {
+        // Each inner round drops at least one passive index, so n + 1 rounds always suffice in
+        // exact arithmetic; the bound stops a NaN in the data from looping forever.
+        let mut feasible = false;
+        for _ in 0..=n {
             let z = solve_on_passive(a, b, &passive);
             if (0..n).all(|j| !passive[j] || z[j] > 0.0) {
                 x = z;
+                feasible = true;
                 break;
             }
             // Step from x towards z as far as feasibility allows, then drop the bound entries.
@@ -61,6 +66,9 @@ pub fn nnls(a: &[Vec<f64>], b: &[f64]) -> NnlsSolution {
                     x[j] = 0.0;
                 }
             }
+        }
+        if !feasible {
+            break;
         }
     }
     let residual_norm = (0..m)
@@ -116,5 +124,13 @@ mod tests {
         let s = nnls(&a, &b);
         assert_eq!(s.x[1], 0.0);
         assert!((s.x[0] - 1.5).abs() < 1e-12, "{:?}", s.x);
+    }
+
+    #[test]
+    fn nan_data_ends_instead_of_looping() {
+        let a = vec![vec![1.0, f64::NAN], vec![0.0, 1.0], vec![1.0, 1.0]];
+        let b = vec![1.0, -2.0, f64::NAN];
+        let s = nnls(&a, &b);
+        assert!(s.iterations <= 3 * 2 + 10);
     }
 }
