@@ -1,9 +1,9 @@
 //! The commands of the binary: each reads its inputs through the library, runs, and writes or
 //! prints. Errors are `anyhow` here; the library's `InputError`s inside them give exit code 2.
 
+use crate::progress::Progress;
 use crate::{KernelArg, SampleArgs};
 use anyhow::Context;
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use railimpact::analysis::convergence::{largest_good_step, study_steps, DEFAULT_STEPS_S};
 use railimpact::analysis::{evaluate_table, mc, paper, sensitivity};
 use railimpact::io::case_file::read_cases;
@@ -11,7 +11,6 @@ use railimpact::io::trace::TraceRecorder;
 use railimpact::io::{write_table, Column, Table};
 use railimpact::kernel::{simulate_with, BatchOptions, Isa, Kernel, NoObserver};
 use railimpact::study::{curves::KMH, gear_fit, load_study, setup, CaseTable};
-use std::io::IsTerminal;
 use std::path::Path;
 use std::time::Instant;
 
@@ -37,23 +36,58 @@ fn emit(text: &str, newline: bool) {
     }
 }
 
-fn progress_bar(n: usize, quiet: bool) -> ProgressBar {
-    if quiet || !std::io::stderr().is_terminal() {
-        return ProgressBar::hidden();
-    }
-    let b = ProgressBar::with_draw_target(Some(n as u64), ProgressDrawTarget::stderr());
-    b.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} cases  {elapsed} (eta {eta})").expect("template"));
-    b
-}
-
 fn input_error(arg: &str, reason: &str) -> anyhow::Error {
     railimpact::InputError::BadArgument { arg: arg.to_string(), reason: reason.to_string() }.into()
+}
+
+/// The shard K/M a scheduler gives this task through its environment (`--shard env`):
+/// - a Slurm job array: K = `SLURM_ARRAY_TASK_ID − SLURM_ARRAY_TASK_MIN + 1` of
+///   M = `SLURM_ARRAY_TASK_COUNT`, whether the array starts at 0 or 1; the ids must be contiguous
+///   (`SLURM_ARRAY_TASK_MAX − MIN + 1 = COUNT`, step 1), since shards are contiguous blocks;
+/// - a Kubernetes Indexed Job: K = `JOB_COMPLETION_INDEX + 1` of M = `RAILIMPACT_SHARD_COUNT`
+///   (Kubernetes exposes no count of its own: set it to the Job's `completions`).
+fn shard_from_env(get: &dyn Fn(&str) -> Option<String>) -> Result<(usize, usize), String> {
+    let num = |name: &str| -> Result<Option<u64>, String> {
+        match get(name) {
+            None => Ok(None),
+            Some(v) => v.trim().parse::<u64>().map(Some).map_err(|_| format!("{name}={v} is not a whole number")),
+        }
+    };
+    if let Some(id) = num("SLURM_ARRAY_TASK_ID")? {
+        let min = num("SLURM_ARRAY_TASK_MIN")?.ok_or("SLURM_ARRAY_TASK_ID is set but SLURM_ARRAY_TASK_MIN is not")?;
+        let count =
+            num("SLURM_ARRAY_TASK_COUNT")?.ok_or("SLURM_ARRAY_TASK_ID is set but SLURM_ARRAY_TASK_COUNT is not")?;
+        if let Some(max) = num("SLURM_ARRAY_TASK_MAX")? {
+            if max < min || max - min + 1 != count {
+                return Err(format!("the array's task ids {min}..={max} are not {count} contiguous ids: give it as --array=A-B without steps or lists"));
+            }
+        }
+        if num("SLURM_ARRAY_TASK_STEP")?.is_some_and(|s| s != 1) {
+            return Err("the array has a step: shards need contiguous task ids (--array=A-B)".into());
+        }
+        if count == 0 || id < min || id - min >= count {
+            return Err(format!("SLURM_ARRAY_TASK_ID={id} lies outside the array ({count} tasks from {min})"));
+        }
+        return Ok(((id - min + 1) as usize, count as usize));
+    }
+    if let Some(index) = num("JOB_COMPLETION_INDEX")? {
+        let count = num("RAILIMPACT_SHARD_COUNT")?
+            .ok_or("JOB_COMPLETION_INDEX is set but RAILIMPACT_SHARD_COUNT (the Job's completions) is not")?;
+        if index >= count {
+            return Err(format!("JOB_COMPLETION_INDEX={index} is not below RAILIMPACT_SHARD_COUNT={count}"));
+        }
+        return Ok(((index + 1) as usize, count as usize));
+    }
+    Err("no scheduler variables: neither SLURM_ARRAY_TASK_ID (a Slurm job array) nor JOB_COMPLETION_INDEX (a Kubernetes Indexed Job) is set".into())
 }
 
 pub fn run(a: &SampleArgs, shard: Option<&str>, target_cov: Option<f64>) -> anyhow::Result<()> {
     let study = load_study(&a.study, &a.set)?;
     let shard = match shard {
         None => None,
+        Some("env") => Some(
+            shard_from_env(&|name| std::env::var(name).ok()).map_err(|reason| input_error("--shard env", &reason))?,
+        ),
         Some(text) => {
             let parsed = text
                 .split_once('/')
@@ -82,9 +116,9 @@ pub fn run(a: &SampleArgs, shard: Option<&str>, target_cov: Option<f64>) -> anyh
         extra_thresholds: extra,
         batch: BatchOptions::with_threads(a.threads)?,
     };
-    let bar = progress_bar(a.samples, a.quiet);
-    let result = mc::run(&study, &opts, &|k| bar.inc(k as u64))?;
-    bar.finish_and_clear();
+    let bar = Progress::new(a.samples, a.quiet);
+    let result = mc::run(&study, &opts, &|k| bar.inc(k))?;
+    bar.finish();
     mc::write_run(&out, &result)?;
     if !a.quiet {
         let f = &result.facts;
@@ -159,9 +193,9 @@ pub fn sensitivity(a: &SampleArgs, bootstrap: usize) -> anyhow::Result<()> {
     };
     let out = a.out.clone().unwrap_or_else(|| default_out(&a.study, "sensitivity"));
     railimpact::io::check_writable_dir(&out)?;
-    let bar = progress_bar(a.samples * (study.random.len() + 2), a.quiet);
-    let result = sensitivity::run(&study, &opts, &|k| bar.inc(k as u64))?;
-    bar.finish_and_clear();
+    let bar = Progress::new(a.samples * (study.random.len() + 2), a.quiet);
+    let result = sensitivity::run(&study, &opts, &|k| bar.inc(k))?;
+    bar.finish();
     sensitivity::write_report(&out, &result)?;
     if !a.quiet {
         eprintln!(
@@ -296,7 +330,7 @@ pub fn eval(
     railimpact::io::check_writable_file(out)?;
     let fit = gear_fit(&study)?;
     let n = table.len();
-    let bar = progress_bar(n, quiet);
+    let bar = Progress::new(n, quiet);
     let opts = BatchOptions {
         kernel: match kernel {
             KernelArg::Lanes => Kernel::Lanes,
@@ -305,9 +339,9 @@ pub fn eval(
         ..BatchOptions::with_threads(threads)?
     };
     let started = Instant::now();
-    let ev = evaluate_table(&study, &fit, &table, &opts, &|k| bar.inc(k as u64));
+    let ev = evaluate_table(&study, &fit, &table, &opts, &|k| bar.inc(k));
     let seconds = started.elapsed().as_secs_f64();
-    bar.finish_and_clear();
+    bar.finish();
     write_table(out, &ev.table(Vec::new(), &table))?;
     if !quiet {
         let (steps, not_ok) = (ev.steps(), ev.not_ok());

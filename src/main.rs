@@ -2,6 +2,7 @@
 //! (0 success, 2 bad input, 1 any other failure). The commands themselves are in `commands.rs`.
 
 mod commands;
+mod progress;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
@@ -117,7 +118,8 @@ enum Command {
     Run {
         #[command(flatten)]
         common: SampleArgs,
-        /// Run only shard K of M (a contiguous block of case ids), e.g. --shard 2/8.
+        /// Run only shard K of M (a contiguous block of case ids), e.g. --shard 2/8; `env`: take
+        /// K/M from a Slurm job array or a Kubernetes Indexed Job (see the README).
         #[arg(long, value_name = "K/M")]
         shard: Option<String>,
         /// Sample in chunks until the smallest requested probability has this coefficient of variation.
