@@ -16,7 +16,10 @@ const SCHEDULER_VARS: [&str; 7] = [
     "RAILIMPACT_SHARD_COUNT",
 ];
 
-fn run_env(vars: &[(&str, &str)], out: &std::path::Path) -> Output {
+/// Environment variables of one case.
+type Vars<'a> = &'a [(&'a str, &'a str)];
+
+fn run_env(vars: Vars, out: &std::path::Path) -> Output {
     let mut c = Command::new(env!("CARGO_BIN_EXE_railimpact"));
     for v in SCHEDULER_VARS {
         c.env_remove(v);
@@ -37,9 +40,25 @@ fn shard_of(out: &std::path::Path) -> serde_json::Value {
 #[test]
 fn slurm_arrays_from_0_or_1_and_kubernetes_indexed_jobs_give_the_shard() {
     let tmp = tempfile::tempdir().unwrap();
-    let cases: [(&[(&str, &str)], [u64; 2]); 3] = [
-        (&[("SLURM_ARRAY_TASK_ID", "3"), ("SLURM_ARRAY_TASK_MIN", "1"), ("SLURM_ARRAY_TASK_MAX", "4"), ("SLURM_ARRAY_TASK_COUNT", "4")], [3, 4]),
-        (&[("SLURM_ARRAY_TASK_ID", "0"), ("SLURM_ARRAY_TASK_MIN", "0"), ("SLURM_ARRAY_TASK_MAX", "3"), ("SLURM_ARRAY_TASK_COUNT", "4")], [1, 4]),
+    let cases: [(Vars, [u64; 2]); 3] = [
+        (
+            &[
+                ("SLURM_ARRAY_TASK_ID", "3"),
+                ("SLURM_ARRAY_TASK_MIN", "1"),
+                ("SLURM_ARRAY_TASK_MAX", "4"),
+                ("SLURM_ARRAY_TASK_COUNT", "4"),
+            ],
+            [3, 4],
+        ),
+        (
+            &[
+                ("SLURM_ARRAY_TASK_ID", "0"),
+                ("SLURM_ARRAY_TASK_MIN", "0"),
+                ("SLURM_ARRAY_TASK_MAX", "3"),
+                ("SLURM_ARRAY_TASK_COUNT", "4"),
+            ],
+            [1, 4],
+        ),
         (&[("JOB_COMPLETION_INDEX", "2"), ("RAILIMPACT_SHARD_COUNT", "3")], [3, 3]),
     ];
     for (i, (vars, want)) in cases.iter().enumerate() {
@@ -53,12 +72,23 @@ fn slurm_arrays_from_0_or_1_and_kubernetes_indexed_jobs_give_the_shard() {
 #[test]
 fn missing_or_inconsistent_scheduler_variables_are_refused() {
     let tmp = tempfile::tempdir().unwrap();
-    let cases: [(&[(&str, &str)], &str); 6] = [
+    let cases: [(Vars, &str); 6] = [
         (&[], "no scheduler variables"),
         (&[("SLURM_ARRAY_TASK_ID", "2")], "SLURM_ARRAY_TASK_MIN"),
         (&[("SLURM_ARRAY_TASK_ID", "5"), ("SLURM_ARRAY_TASK_MIN", "1"), ("SLURM_ARRAY_TASK_COUNT", "4")], "outside"),
-        (&[("SLURM_ARRAY_TASK_ID", "2"), ("SLURM_ARRAY_TASK_MIN", "2"), ("SLURM_ARRAY_TASK_MAX", "9"), ("SLURM_ARRAY_TASK_COUNT", "3")], "contiguous"),
-        (&[("SLURM_ARRAY_TASK_ID", "x"), ("SLURM_ARRAY_TASK_MIN", "1"), ("SLURM_ARRAY_TASK_COUNT", "4")], "whole number"),
+        (
+            &[
+                ("SLURM_ARRAY_TASK_ID", "2"),
+                ("SLURM_ARRAY_TASK_MIN", "2"),
+                ("SLURM_ARRAY_TASK_MAX", "9"),
+                ("SLURM_ARRAY_TASK_COUNT", "3"),
+            ],
+            "contiguous",
+        ),
+        (
+            &[("SLURM_ARRAY_TASK_ID", "x"), ("SLURM_ARRAY_TASK_MIN", "1"), ("SLURM_ARRAY_TASK_COUNT", "4")],
+            "whole number",
+        ),
         (&[("JOB_COMPLETION_INDEX", "3")], "RAILIMPACT_SHARD_COUNT"),
     ];
     for (vars, needle) in cases {
