@@ -107,6 +107,7 @@ pub fn run(a: &SampleArgs, shard: Option<&str>, target_cov: Option<f64>) -> anyh
     let extra = parse_thresholds(&a.threshold)?;
     let out = a.out.clone().unwrap_or_else(|| default_out(&a.study, "mc"));
     railimpact::io::check_writable_dir(&out)?;
+    let checkpoint = railimpact::analysis::checkpoint::folder_for(&out);
     let opts = mc::McOptions {
         samples: a.samples,
         seed: a.seed,
@@ -115,11 +116,13 @@ pub fn run(a: &SampleArgs, shard: Option<&str>, target_cov: Option<f64>) -> anyh
         level: a.level,
         extra_thresholds: extra,
         batch: BatchOptions::with_threads(a.threads)?,
+        checkpoint: Some(checkpoint.clone()),
     };
     let bar = Progress::new(a.samples, a.quiet);
     let result = mc::run(&study, &opts, &|k| bar.inc(k))?;
     bar.finish();
     mc::write_run(&out, &result)?;
+    railimpact::analysis::checkpoint::remove(&checkpoint)?;
     if !a.quiet {
         let f = &result.facts;
         let fl = &result.flags;

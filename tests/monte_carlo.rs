@@ -26,6 +26,7 @@ fn options(samples: usize, seed: u64) -> McOptions {
         level: 0.95,
         extra_thresholds: vec![],
         batch: BatchOptions::default(),
+        checkpoint: None,
     }
 }
 

@@ -254,6 +254,7 @@ fn shards_of_a_securement_run_merge_to_the_unsharded_files() {
         level: 0.95,
         extra_thresholds: vec![],
         batch: BatchOptions::with_threads(Some(2)).unwrap(),
+        checkpoint: None,
     };
     let whole = mc::run(&s, &opts(None), &|_| {}).unwrap();
     let dir = tempfile::tempdir().unwrap();

@@ -8,6 +8,7 @@
 //! computed independently, so the Parquet files are bit-identical whatever the thread count,
 //! batch size or sharding; [`merge`] of the shards of a run reproduces the unsharded files.
 
+use super::checkpoint::{Checkpoint, RunArgs};
 use super::pipeline::{evaluate_table, ok_rows};
 use crate::error::{Error, InputError, Result};
 use crate::fit::GearFit;
@@ -27,6 +28,8 @@ pub const SPEED_BIN_KMH: f64 = 0.5;
 pub const GRID_POINTS: usize = 25;
 /// Cases per chunk when sampling towards a target coefficient of variation.
 pub const COV_CHUNK: usize = 1024;
+/// Cases per checkpointed chunk otherwise (chunks start at multiples of it).
+pub const CHECKPOINT_CASES: usize = 4096;
 
 /// How a run is made.
 #[derive(Debug, Clone)]
@@ -42,6 +45,9 @@ pub struct McOptions {
     /// Thresholds added on the command line, `(quantity, value)`.
     pub extra_thresholds: Vec<(String, f64)>,
     pub batch: BatchOptions,
+    /// Where finished chunks are kept so that a killed run can resume (see [`super::checkpoint`]);
+    /// `None`: no checkpoint.
+    pub checkpoint: Option<std::path::PathBuf>,
 }
 
 /// The facts of a run, kept in `run.json` (and what `merge` checks shards against).
@@ -211,16 +217,48 @@ pub fn run(study: &Study, opts: &McOptions, progress: &(dyn Fn(usize) + Sync)) -
     let quantities = quantities(study, &opts.extra_thresholds)?;
     let fit = gear_fit(study)?;
     let design = study.design(opts.seed, opts.samples)?;
+    let sampling = if study.sampling.latin_hypercube { "latin_hypercube" } else { "random" };
+    let checkpoint = match &opts.checkpoint {
+        None => None,
+        Some(dir) => {
+            let args = RunArgs {
+                model_digest: study.model_digest(),
+                seed: opts.seed,
+                samples: opts.samples,
+                shard: opts.shard,
+                sampling: sampling.into(),
+                level: opts.level,
+                quantities: quantities.clone(),
+                target_cov: opts.target_cov,
+            };
+            Some(Checkpoint::open(dir, &args)?)
+        }
+    };
+    let chunk_cases = if opts.target_cov.is_some() { COV_CHUNK } else { CHECKPOINT_CASES } as u64;
     let started = Instant::now();
     let mut cases: Option<Table> = None;
     let mut next = first;
     while next < end {
-        let stop = match opts.target_cov {
-            Some(_) => (next + COV_CHUNK as u64).min(end),
-            None => end,
+        // Chunks start at multiples of the chunk size, whichever shard this is.
+        let stop = ((next / chunk_cases + 1) * chunk_cases).min(end);
+        let stored = match &checkpoint {
+            Some(c) => c.load(next)?,
+            None => None,
         };
-        let ids: Vec<u64> = (next..stop).collect();
-        let chunk = evaluate_cases(study, &fit, &design, &ids, &opts.batch, progress)?;
+        let chunk = match stored {
+            Some(t) => {
+                progress(t.rows());
+                t
+            }
+            None => {
+                let ids: Vec<u64> = (next..stop).collect();
+                let t = evaluate_cases(study, &fit, &design, &ids, &opts.batch, progress)?;
+                if let Some(c) = &checkpoint {
+                    c.store(next, &t)?;
+                }
+                t
+            }
+        };
         match &mut cases {
             None => cases = Some(chunk),
             Some(t) => t.append(chunk).map_err(&bad)?,
@@ -249,7 +287,7 @@ pub fn run(study: &Study, opts: &McOptions, progress: &(dyn Fn(usize) + Sync)) -
         samples: opts.samples,
         shard: opts.shard,
         case_range: (first, last),
-        sampling: if s.latin_hypercube { "latin_hypercube".into() } else { "random".into() },
+        sampling: sampling.into(),
         random_inputs: study.random.iter().map(|r| (r.name.clone(), r.dist.describe())).collect(),
         correlations: s
             .correlations

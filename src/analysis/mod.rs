@@ -4,6 +4,7 @@
 //! ([`convergence`]), the seed paper's cases ([`paper`]) and side-by-side comparisons of runs
 //! ([`compare`]).
 
+pub mod checkpoint;
 pub mod compare;
 pub mod convergence;
 pub mod mc;

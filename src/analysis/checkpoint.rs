@@ -1,0 +1,135 @@
+//! Runs that survive being killed: a Monte Carlo run writes each finished chunk of cases into a
+//! checkpoint folder beside its output folder (`.<out>.partial/`), and a run started again with
+//! the same arguments reads the chunks it finds instead of computing them again.
+//!
+//! - `args.json` holds what decides the cases (the study's model digest, seed, samples, shard,
+//!   sampling, level, thresholds, target CoV); a run with other arguments is refused, naming what
+//!   differs, and nothing is overwritten.
+//! - A chunk is `chunk-<first case id>.parquet`, written atomically (a temporary name, then a
+//!   rename), so a file under that name is always complete; a chunk cut short by a kill is
+//!   simply absent and is computed again.
+//! - The chunks hold exactly the rows the uninterrupted run computes, and the final files are
+//!   made from them in the same way, so they are byte-identical to those of a run never
+//!   interrupted.
+//! - The folder is removed once the run's outputs are in place.
+
+use crate::error::{Error, InputError, Result};
+use crate::io::table::{read_parquet, write_atomic};
+use crate::io::{write_table, Table};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// What a resumed run must share with the run that wrote the checkpoint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunArgs {
+    pub model_digest: String,
+    pub seed: u64,
+    pub samples: usize,
+    pub shard: Option<(usize, usize)>,
+    pub sampling: String,
+    pub level: f64,
+    pub quantities: Vec<(String, Vec<f64>)>,
+    pub target_cov: Option<f64>,
+}
+
+impl RunArgs {
+    /// The first field in which `self` differs from `other`.
+    fn differs(&self, other: &RunArgs) -> Option<&'static str> {
+        [
+            (
+                "study (model digest: parameters, distributions, --set values, curve file, solver settings)",
+                self.model_digest == other.model_digest,
+            ),
+            ("--seed", self.seed == other.seed),
+            ("--samples", self.samples == other.samples),
+            ("--shard", self.shard == other.shard),
+            ("sampling method", self.sampling == other.sampling),
+            ("--level", self.level == other.level),
+            ("quantities and thresholds", self.quantities == other.quantities),
+            ("--target-cov", self.target_cov == other.target_cov),
+        ]
+        .into_iter()
+        .find(|(_, same)| !same)
+        .map(|(what, _)| what)
+    }
+}
+
+/// A run's checkpoint folder.
+#[derive(Debug, Clone)]
+pub struct Checkpoint {
+    dir: PathBuf,
+    /// Chunks written by this process (for the test hook).
+    written: std::cell::Cell<usize>,
+}
+
+/// The checkpoint folder of output folder `out`: `.<name>.partial` beside it.
+pub fn folder_for(out: &Path) -> PathBuf {
+    let name = out.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "run".into());
+    out.with_file_name(format!(".{name}.partial"))
+}
+
+impl Checkpoint {
+    /// Opens (or starts) the checkpoint in `dir` for a run with `args`; refuses one left by a run
+    /// with other arguments.
+    pub fn open(dir: &Path, args: &RunArgs) -> Result<Checkpoint> {
+        let io = |source| Error::Io { path: dir.to_path_buf(), source };
+        let file = dir.join("args.json");
+        if file.exists() {
+            let text = crate::limits::read_text(&file, crate::limits::TEXT_FILE_MAX_BYTES)
+                .map_err(|problem| InputError::File { file: file.display().to_string(), problem })?;
+            let theirs: RunArgs = serde_json::from_str(&text).map_err(|e| InputError::BadShard {
+                shard: dir.display().to_string(),
+                reason: format!("args.json: {e}"),
+            })?;
+            if let Some(what) = args.differs(&theirs) {
+                return Err(InputError::BadShard {
+                    shard: dir.display().to_string(),
+                    reason: format!(
+                        "holds a partial run whose {what} differs from this one: run with the same arguments to resume it, or remove the folder"
+                    ),
+                }
+                .into());
+            }
+        } else {
+            std::fs::create_dir_all(dir).map_err(io)?;
+            let json = serde_json::to_string_pretty(args).expect("arguments serialise");
+            write_atomic(&file, json.as_bytes())?;
+        }
+        Ok(Checkpoint { dir: dir.to_path_buf(), written: std::cell::Cell::new(0) })
+    }
+
+    fn chunk_path(&self, first_id: u64) -> PathBuf {
+        self.dir.join(format!("chunk-{first_id:020}.parquet"))
+    }
+
+    /// The chunk starting at case `first_id`, if a previous run finished it.
+    pub fn load(&self, first_id: u64) -> Result<Option<Table>> {
+        let p = self.chunk_path(first_id);
+        if p.is_file() {
+            Ok(Some(read_parquet(&p)?))
+        } else {
+            Ok(None)
+        }
+    }
+
+    /// Stores a finished chunk. The test hook `RAILIMPACT_TEST_ABORT_AFTER_CHUNKS=k` aborts the
+    /// process right after its k-th chunk, as a kill would.
+    pub fn store(&self, first_id: u64, chunk: &Table) -> Result<()> {
+        write_table(&self.chunk_path(first_id), chunk)?;
+        self.written.set(self.written.get() + 1);
+        if std::env::var("RAILIMPACT_TEST_ABORT_AFTER_CHUNKS").ok().and_then(|v| v.parse().ok())
+            == Some(self.written.get())
+        {
+            std::process::abort();
+        }
+        Ok(())
+    }
+}
+
+/// Removes checkpoint folder `dir` once the run's outputs are in place (nothing if absent).
+pub fn remove(dir: &Path) -> Result<()> {
+    match std::fs::remove_dir_all(dir) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(Error::Io { path: dir.to_path_buf(), source: e }),
+        _ => Ok(()),
+    }
+}
