@@ -14,8 +14,9 @@
 //! - The folder is removed once the run's outputs are in place.
 
 use crate::error::{Error, InputError, Result};
-use crate::io::table::{read_parquet, write_atomic};
-use crate::io::{write_table, Table};
+use crate::io::output::write_atomic_uncounted;
+use crate::io::table::{read_parquet, to_parquet};
+use crate::io::Table;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -62,8 +63,16 @@ pub struct Checkpoint {
     written: std::cell::Cell<usize>,
 }
 
-/// The checkpoint folder of output folder `out`: `.<name>.partial` beside it.
+/// The checkpoint folder of output folder `out`: `.<name>.partial` beside it (`out` resolved
+/// first, so that `--out .` has a name and a parent).
 pub fn folder_for(out: &Path) -> PathBuf {
+    let out = std::fs::canonicalize(out).unwrap_or_else(|_| match (out.parent(), out.file_name()) {
+        (Some(p), Some(n)) => {
+            let p = if p.as_os_str().is_empty() { Path::new(".") } else { p };
+            std::fs::canonicalize(p).map(|p| p.join(n)).unwrap_or_else(|_| out.to_path_buf())
+        }
+        _ => out.to_path_buf(),
+    });
     let name = out.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "run".into());
     out.with_file_name(format!(".{name}.partial"))
 }
@@ -93,7 +102,7 @@ impl Checkpoint {
         } else {
             std::fs::create_dir_all(dir).map_err(io)?;
             let json = serde_json::to_string_pretty(args).expect("arguments serialise");
-            write_atomic(&file, json.as_bytes())?;
+            write_atomic_uncounted(&file, json.as_bytes())?;
         }
         Ok(Checkpoint { dir: dir.to_path_buf(), written: std::cell::Cell::new(0) })
     }
@@ -115,7 +124,9 @@ impl Checkpoint {
     /// Stores a finished chunk. The test hook `RAILIMPACT_TEST_ABORT_AFTER_CHUNKS=k` aborts the
     /// process right after its k-th chunk, as a kill would.
     pub fn store(&self, first_id: u64, chunk: &Table) -> Result<()> {
-        write_table(&self.chunk_path(first_id), chunk)?;
+        let path = self.chunk_path(first_id);
+        let bytes = to_parquet(chunk).map_err(|source| Error::Parquet { path: path.clone(), source })?;
+        write_atomic_uncounted(&path, &bytes)?;
         self.written.set(self.written.get() + 1);
         if std::env::var("RAILIMPACT_TEST_ABORT_AFTER_CHUNKS").ok().and_then(|v| v.parse().ok())
             == Some(self.written.get())

@@ -182,6 +182,14 @@ fn stale(dir: &Path, prefix: &str) -> Vec<PathBuf> {
 /// Writes `bytes` to `path` through a temporary file and a rename, in the folder of the file a
 /// symbolic link at `path` points to; refuses to replace a folder or a special file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    write_atomic_uncounted(path, bytes)?;
+    step_done();
+    Ok(())
+}
+
+/// [`write_atomic`] without counting a step of the output test hook: for files that are not
+/// part of a run's outputs (its checkpoint).
+pub fn write_atomic_uncounted(path: &Path, bytes: &[u8]) -> Result<()> {
     let target = resolve_output_file(path)?;
     let dir = parent_of(&target);
     std::fs::create_dir_all(dir).map_err(|e| output_error(path, e))?;
@@ -200,7 +208,6 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         let _ = std::fs::remove_file(&tmp);
     }
     result.map_err(|e| output_error(path, e))?;
-    step_done();
     Ok(())
 }
 
