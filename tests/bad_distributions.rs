@@ -532,3 +532,19 @@ fn no_random_parameter() {
     let s = edit(&s, r#"mu = { dist = "lognormal", mean = 0.3, cov = 0.15 }"#, "mu = 0.3");
     bad_study("no distribution", &s, &["no parameter is random"]);
 }
+
+#[test]
+fn target_cov_needs_explicit_thresholds() {
+    let s = edit(
+        &study(),
+        "slip_lading_1_m = [0.1, 0.2, 0.3]\nslip_lading_2_m = [0.1, 0.2, 0.3]\nslip_on_support_2_m = [0.05, 0.1, 0.15]",
+        "",
+    );
+    let dir = common::study_dir(&s, &std::fs::read_to_string(CURVES).unwrap());
+    let out = Command::new(env!("CARGO_BIN_EXE_railimpact"))
+        .args(["run", "study.toml", "--samples", "10", "--seed", "1", "--target-cov", "0.1", "--out", "o"])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    common::assert_refused("target-cov without thresholds", &out, &["--target-cov", "thresholds"], &[]);
+}

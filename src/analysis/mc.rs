@@ -215,6 +215,11 @@ pub fn run(study: &Study, opts: &McOptions, progress: &(dyn Fn(usize) + Sync)) -
     // Latin hypercube permutations span the whole run, whichever shard this is.
     check_memory(study, if study.sampling.latin_hypercube { n } else { end - first }, opts.samples)?;
     let quantities = quantities(study, &opts.extra_thresholds)?;
+    if opts.target_cov.is_some() && quantities.iter().all(|(_, t)| t.is_empty()) {
+        return Err(bad(
+            "--target-cov needs explicit thresholds ([thresholds] in the study, or --threshold NAME=VALUE): the probability it makes precise is the smallest of theirs".into(),
+        ));
+    }
     let fit = gear_fit(study)?;
     let design = study.design(opts.seed, opts.samples)?;
     let sampling = if study.sampling.latin_hypercube { "latin_hypercube" } else { "random" };
@@ -235,6 +240,7 @@ pub fn run(study: &Study, opts: &McOptions, progress: &(dyn Fn(usize) + Sync)) -
         }
     };
     let chunk_cases = if opts.target_cov.is_some() { COV_CHUNK } else { CHECKPOINT_CASES } as u64;
+    let mut tracker = CovTracker::new(&quantities);
     let started = Instant::now();
     let mut cases: Option<Table> = None;
     let mut next = first;
@@ -259,15 +265,14 @@ pub fn run(study: &Study, opts: &McOptions, progress: &(dyn Fn(usize) + Sync)) -
                 t
             }
         };
+        tracker.add(&chunk);
         match &mut cases {
             None => cases = Some(chunk),
             Some(t) => t.append(chunk).map_err(&bad)?,
         }
         next = stop;
-        if let (Some(target), Some(t)) = (opts.target_cov, &cases) {
-            if smallest_probability_cov(t, &quantities, opts.level) <= target {
-                break;
-            }
+        if opts.target_cov.is_some_and(|target| tracker.cov() <= target) {
+            break;
         }
     }
     // An empty shard (more shards than cases) is valid: its tables have no rows.
@@ -334,29 +339,46 @@ fn thresholds_of(explicit: &[f64], values: &[f64], ok: &[bool]) -> Vec<f64> {
     (0..GRID_POINTS).map(|i| max * i as f64 / (GRID_POINTS - 1) as f64).collect()
 }
 
-fn smallest_probability_cov(cases: &Table, quantities: &[(String, Vec<f64>)], level: f64) -> f64 {
-    let ok = ok_rows(cases);
-    let any_explicit = quantities.iter().any(|(_, t)| !t.is_empty());
-    let mut worst = f64::INFINITY;
-    let mut smallest = f64::INFINITY;
-    for (q, explicit) in quantities {
-        if any_explicit && explicit.is_empty() {
-            continue;
-        }
-        let values = cases.f64_column(q).unwrap_or_default();
-        for r in exceedance_rows(q, &thresholds_of(explicit, &values, &ok), &values, &ok, level) {
-            if r.probability < smallest {
-                smallest = r.probability;
-                let n_ok = (r.n - r.n_failed) as f64;
-                worst = if r.probability > 0.0 {
-                    ((1.0 - r.probability) / (n_ok * r.probability)).sqrt()
-                } else {
-                    f64::INFINITY
-                };
+/// The coefficient of variation of the smallest requested probability, kept up to date chunk by
+/// chunk from counts (so a `--target-cov` run costs no more than its cases).
+struct CovTracker {
+    /// `(quantity, threshold, cases ok, cases exceeding)`, explicit thresholds only.
+    counts: Vec<(String, f64, u64, u64)>,
+}
+
+impl CovTracker {
+    fn new(quantities: &[(String, Vec<f64>)]) -> CovTracker {
+        let counts = quantities.iter().flat_map(|(q, t)| t.iter().map(move |&x| (q.clone(), x, 0, 0))).collect();
+        CovTracker { counts }
+    }
+
+    /// Adds the cases of one chunk.
+    fn add(&mut self, chunk: &Table) {
+        let ok = ok_rows(chunk);
+        let mut columns: Vec<(String, Vec<f64>)> = Vec::new();
+        for (q, t, n_ok, k) in &mut self.counts {
+            if !columns.iter().any(|(n, _)| n == q) {
+                columns.push((q.clone(), chunk.f64_column(q).unwrap_or_default()));
+            }
+            let values = &columns.iter().find(|(n, _)| n == q).expect("just added").1;
+            for (v, o) in values.iter().zip(&ok) {
+                *n_ok += *o as u64;
+                *k += (*o && *v > *t) as u64;
             }
         }
     }
-    worst
+
+    /// `sqrt((1 − p)/(n p))` of the smallest probability (infinite while it is 0).
+    fn cov(&self) -> f64 {
+        let smallest = self.counts.iter().filter(|c| c.2 > 0).min_by(|a, b| (a.3 * b.2).cmp(&(b.3 * a.2)));
+        match smallest {
+            Some(&(_, _, n, k)) if k > 0 => {
+                let p = k as f64 / n as f64;
+                ((1.0 - p) / (n as f64 * p)).sqrt()
+            }
+            _ => f64::INFINITY,
+        }
+    }
 }
 
 /// Edges of the fragility bins: every 0.5 km/h over the range the cases cover (impact speeds are
