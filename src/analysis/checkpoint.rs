@@ -50,9 +50,13 @@ impl RunArgs {
             ("--target-cov", self.target_cov == other.target_cov),
         ]
         .into_iter()
-        .find(|(_, same)| !same)
-        .map(|(what, _)| what)
+        .find_map(first_difference)
     }
+}
+
+/// For `find_map` over `(what, same)` checks: the name of a check that failed.
+pub fn first_difference((what, same): (&'static str, bool)) -> Option<&'static str> {
+    (!same).then_some(what)
 }
 
 /// A run's checkpoint folder.

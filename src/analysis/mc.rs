@@ -480,7 +480,7 @@ fn differs(f: &RunFacts, first: &RunFacts) -> Option<&'static str> {
         ("friction switching speed", f.friction_switching_speed_m_s == first.friction_switching_speed_m_s),
         ("shard count", f.shard.map(|s| s.1) == first.shard.map(|s| s.1)),
     ];
-    checks.into_iter().find(|(_, same)| !same).map(|(what, _)| what)
+    checks.into_iter().find_map(super::checkpoint::first_difference)
 }
 
 /// Reads shard `d`'s cases and checks them against its `run.json`: the file is the one that run
