@@ -163,6 +163,63 @@ pub fn sensitivity(a: &SampleArgs, bootstrap: usize) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The arguments of `rare`.
+pub struct RareArgs {
+    pub study: std::path::PathBuf,
+    pub quantity: String,
+    pub threshold: f64,
+    pub seed: u64,
+    pub per_level: usize,
+    pub p0: f64,
+    pub level: f64,
+    pub max_levels: usize,
+    pub out: Option<std::path::PathBuf>,
+    pub threads: Option<usize>,
+    pub set: Vec<String>,
+    pub quiet: bool,
+}
+
+pub fn rare(a: &RareArgs) -> anyhow::Result<()> {
+    use railimpact::analysis::rare;
+    let study = load_study(&a.study, &a.set)?;
+    check_level_and_threads(a.level, a.threads)?;
+    let opts = rare::RareOptions {
+        quantity: a.quantity.clone(),
+        threshold: a.threshold,
+        seed: a.seed,
+        per_level: a.per_level,
+        p0: a.p0,
+        level: a.level,
+        max_levels: a.max_levels,
+        batch: BatchOptions::with_threads(a.threads)?,
+    };
+    rare::check(&study, &opts)?;
+    let out = a.out.clone().unwrap_or_else(|| default_out(&a.study, "rare"));
+    let bar =
+        if a.quiet || !std::io::stderr().is_terminal() { ProgressBar::hidden() } else { ProgressBar::new_spinner() };
+    bar.set_style(ProgressStyle::with_template("{spinner} {pos} model runs  {elapsed}").expect("template"));
+    let result = rare::run(&study, &opts, &|k| bar.inc(k as u64))?;
+    bar.finish_and_clear();
+    let mut command =
+        format!(
+        "railimpact rare {} --quantity {} --threshold {} --seed {} --per-level {} --p0 {} --level {} --max-levels {}",
+        a.study.display(), a.quantity, a.threshold, a.seed, a.per_level, a.p0, a.level, a.max_levels
+    );
+    for s in &a.set {
+        command.push_str(&format!(" --set '{s}'"));
+    }
+    command.push_str(&format!(" --out {}", out.display()));
+    rare::write_rare(&out, &result, &command)?;
+    if !a.quiet {
+        let f = &result.facts;
+        eprintln!(
+            "P({} > {}) = {:.4e} (CoV {:.3}, {:.0} % interval [{:.4e}, {:.4e}]) from {} model runs in {:.1} s; wrote {}/{{rare.json,levels.parquet,tail.parquet,report.md,tail.svg}}",
+            f.quantity, f.final_threshold, f.probability, f.cov, 100.0 * f.level, f.ci_low, f.ci_high, f.model_runs, f.wall_time_s, out.display()
+        );
+    }
+    Ok(())
+}
+
 pub fn merge(dirs: &[std::path::PathBuf], out: &Path) -> anyhow::Result<()> {
     let refs: Vec<&Path> = dirs.iter().map(|d| d.as_path()).collect();
     let merged = mc::merge(&refs)?;
@@ -222,9 +279,7 @@ pub fn simulate(path: &Path, set: &[String], trace: Option<&Path>, json: bool) -
         100.0 * fit.worst_relative_residual()
     );
     if outputs.loop_speed_extrapolated {
-        out!(
-            "note: the impact speed lies outside the tested loops; the nearest tested loop was used (extrapolated)"
-        );
+        out!("note: the impact speed lies outside the tested loops; the nearest tested loop was used (extrapolated)");
     }
     if outputs.gear_solid {
         out!("note: a draft gear closed past its solid travel; the solid stiffness carried the rest (gear_solid)");

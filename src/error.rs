@@ -3,7 +3,8 @@
 //! [`InputError`] is everything a user can get wrong in a study file, a `--set` override or a curve
 //! file: each variant names the file, the key (or line and column) and the offending value, and
 //! renders as one line. The binary maps it to exit code 2. [`Error`] adds the failures that are not
-//! the input's fault (a result file that cannot be written).
+//! the input's fault (a result file that cannot be written). [`DesignError`] is the sampling layer's
+//! (kept here so that this module imports nothing of the crate and every layer may use it).
 
 use std::path::PathBuf;
 
@@ -37,13 +38,30 @@ pub enum InputError {
     #[error("{file}: no parameter is random: give the uncertain ones as distributions, e.g. speed_kmh = {{ dist = \"uniform\", min = 5.0, max = 8.0 }}")]
     NoRandomInputs { file: String },
     #[error("{file}: {source}")]
-    Design { file: String, source: crate::sampling::design::DesignError },
+    Design { file: String, source: DesignError },
     #[error("{file}: key `{key}` {reason}")]
     BadDistribution { file: String, key: String, reason: String },
     #[error("{arg}: {reason}")]
     BadArgument { arg: String, reason: String },
     #[error("--set {arg}: {reason}")]
     BadOverride { arg: String, reason: String },
+    #[error("{arg} {name}: not a per-case output of {study} (one of: {known})")]
+    UnknownQuantity { arg: String, name: String, study: String, known: String },
+    #[error("{arg} {value}: must be a finite number")]
+    NonFinite { arg: String, value: f64 },
+    #[error("--p0 {p0}: must lie in (0, 0.5]")]
+    P0OutOfRange { p0: f64 },
+    #[error("--per-level {per_level} with --p0 {p0}: N·p0 = {} must be a whole number of chains, at least 2", *per_level as f64 * p0)]
+    ChainsNotWhole { per_level: usize, p0: f64 },
+}
+
+/// Why a design cannot be made.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum DesignError {
+    #[error("sampling.correlation cannot be combined with method = \"latin_hypercube\" here; use random sampling for correlated inputs")]
+    LatinWithCorrelation,
+    #[error("sampling.correlation: the rank correlations are inconsistent (the correlation matrix is not positive definite)")]
+    NotPositiveDefinite,
 }
 
 /// Any failure of the library.

@@ -185,6 +185,7 @@ pub fn write_comparison(out: &Path, methods: &[Method], quantity: &str, command:
         x_label: format!("limit on {quantity}"),
         y_label: "probability per coupling".into(),
         series,
+        log_y: false,
     };
     write_svg(&out.join("comparison.svg"), &[panel], 1)?;
     let rows: Vec<ExceedanceRow> = methods.iter().flat_map(|m| m.rows.iter().cloned()).collect();

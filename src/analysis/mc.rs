@@ -2,12 +2,14 @@
 //! lockstep batches, and estimate exceedance probabilities and fragility curves; merge shards.
 //!
 //! In: a study with distributions, [`McOptions`]. Out: an [`McRun`] (the case table, the
-//! exceedance and fragility rows, the run's facts) that [`write_run`] puts in a folder as
-//! `cases.parquet`, `exceedance.parquet`, `fragility.parquet`, `run.json` and `summary.md`.
+//! exceedance and fragility rows, the fitted fragility functions, the run's facts) that [`write_run`]
+//! puts in a folder as `cases.parquet`, `exceedance.parquet`, `fragility.parquet`,
+//! `fragility_fit.parquet`, `run.json` and `summary.md`.
 //! Case `i`'s inputs depend only on `(seed, i)` ([`crate::sampling::design`]), and every case is
 //! computed independently, so the Parquet files are bit-identical whatever the thread count,
 //! batch size or sharding; [`merge`] of the shards of a run reproduces the unsharded files.
 
+use super::fragility::{FitRow, Unfitted};
 use super::pipeline::{evaluate_table, ok_rows};
 use crate::error::{Error, InputError, Result};
 use crate::fit::GearFit;
@@ -75,6 +77,9 @@ pub struct McRun {
     pub cases: Table,
     pub exceedance: Vec<ExceedanceRow>,
     pub fragility: Vec<FragilityRow>,
+    /// Fitted lognormal fragility functions, and the (quantity, threshold) pairs left out.
+    pub fragility_fit: Vec<FitRow>,
+    pub fragility_unfitted: Vec<Unfitted>,
     /// How many cases rest on extrapolation, and how many lashings broke.
     pub flags: Flags,
 }
@@ -294,14 +299,17 @@ pub fn analyse(facts: RunFacts, cases: Table) -> McRun {
     let edges: Vec<f64> = (0..=bins).map(|i| lo + SPEED_BIN_KMH * i as f64).collect();
     let mut exceedance = Vec::new();
     let mut fragility = Vec::new();
+    let mut all_thresholds = Vec::new();
     for (q, explicit) in &facts.quantities {
         let values = cases.f64_column(q).unwrap_or_default();
         let th = thresholds_of(explicit, &values, &ok);
         exceedance.extend(exceedance_rows(q, &th, &values, &ok, facts.level));
         fragility.extend(fragility_rows(q, &th, &values, &ok, &speeds, &edges, facts.level));
+        all_thresholds.push((q.clone(), th));
     }
+    let (fragility_fit, fragility_unfitted) = super::fragility::fit_all(&all_thresholds, &cases, facts.level);
     let flags = Flags::of(&cases);
-    McRun { facts, cases, exceedance, fragility, flags }
+    McRun { facts, cases, exceedance, fragility, fragility_fit, fragility_unfitted, flags }
 }
 
 /// `exceedance.parquet`'s table.
@@ -339,6 +347,7 @@ pub fn write_run(dir: &Path, run: &McRun) -> Result<()> {
     write_table(&dir.join("cases.parquet"), &run.cases)?;
     write_table(&dir.join("exceedance.parquet"), &exceedance_table(&run.exceedance))?;
     write_table(&dir.join("fragility.parquet"), &fragility_table(&run.fragility))?;
+    write_table(&dir.join("fragility_fit.parquet"), &super::fragility::fit_table(&run.fragility_fit))?;
     let json = serde_json::to_string_pretty(&run.facts).expect("facts serialise");
     write_atomic(&dir.join("run.json"), json.as_bytes())?;
     super::report::write_summary(dir, run)

@@ -166,6 +166,7 @@ pub fn write_outputs(out: &Path, cases: &[PaperCase], rows: &[PaperRow]) -> Resu
                 series("2nd lading to car", &|r| r.outputs.slip_lading_m[1]),
                 series("2nd lading to 1st", &|r| r.slip_between_m()),
             ],
+            log_y: false,
         };
         write_svg(&out.join(file), &[panel], 1)?;
     }
@@ -204,6 +205,7 @@ pub fn loop_panels(study: &Study, fit: &GearFit) -> Vec<Panel> {
                     Series { name: "loading, table".into(), points: pts(&lp.load), style: Style::Points },
                     Series { name: "unloading, table".into(), points: pts(&lp.unload), style: Style::Points },
                 ],
+                log_y: false,
             }
         })
         .collect()

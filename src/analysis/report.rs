@@ -1,41 +1,62 @@
-//! `summary.md` of a Monte Carlo run and its pictures: exceedance curves with their confidence
-//! bands, fragility curves against impact speed, histograms of the sampled inputs, and the run's
-//! facts.
+//! `summary.md` of a Monte Carlo run and its pictures: exceedance curves from every case (the
+//! empirical survival function) with Clopper–Pearson bands on a log probability axis, binned
+//! fragility estimates with error bars under the fitted lognormal fragility and its band, the fits
+//! and the pairs left out (with the reason), histograms of the sampled inputs, and the run's facts.
+//! Forces are shown in kN or MN.
 
+use super::fragility::curve_with_band;
 use super::mc::McRun;
+use super::pipeline::ok_rows;
 use crate::error::Result;
-use crate::io::plot::{write_svg, Panel, Series, Style};
+use crate::io::plot::{force_axis, write_svg, Panel, Series, Style};
 use crate::io::write_atomic;
+use crate::stats::survival_curve;
 use std::fmt::Write;
 use std::path::Path;
 
+/// The largest |value| of a quantity over the ok cases (for its axis unit).
+fn max_abs(run: &McRun, q: &str) -> f64 {
+    run.cases.f64_column(q).unwrap_or_default().iter().filter(|v| v.is_finite()).fold(0.0, |m, v| m.max(v.abs()))
+}
+
+/// Each quantity's empirical survival function from every ok case, with its Clopper–Pearson band,
+/// on a log probability axis.
 fn exceedance_panels(run: &McRun) -> Vec<Panel> {
+    let ok = ok_rows(&run.cases);
     run.facts
         .quantities
         .iter()
         .map(|(q, _)| {
-            let rows: Vec<_> =
-                run.exceedance.iter().filter(|r| &r.quantity == q && r.probability.is_finite()).collect();
-            let s = |name: &str, f: &dyn Fn(&crate::stats::ExceedanceRow) -> f64| Series {
-                name: name.into(),
-                points: rows.iter().map(|r| (r.threshold, f(r))).collect(),
-                style: if name == "P(exceed)" { Style::LinePoints } else { Style::Line },
-            };
+            let (factor, label) = force_axis(q, max_abs(run, q));
+            let values = run.cases.f64_column(q).unwrap_or_default();
+            let curve = survival_curve(&values, &ok, run.facts.level, 400);
+            let positive: Vec<_> = curve.iter().filter(|p| p.probability > 0.0).collect();
             Panel {
-                title: format!("P({q} > threshold)"),
-                x_label: q.clone(),
-                y_label: "probability".into(),
+                title: format!("P({label} > y), every case"),
+                x_label: format!("y: {label}"),
+                y_label: "probability of exceedance".into(),
                 series: vec![
-                    s("P(exceed)", &|r| r.probability),
-                    s(&format!("{:.0} % CI low", 100.0 * run.facts.level), &|r| r.ci_low),
-                    s(&format!("{:.0} % CI high", 100.0 * run.facts.level), &|r| r.ci_high),
+                    Series {
+                        name: "empirical survival function".into(),
+                        points: positive.iter().map(|p| (p.value * factor, p.probability)).collect(),
+                        style: Style::Line,
+                    },
+                    Series {
+                        name: String::new(),
+                        points: positive
+                            .iter()
+                            .flat_map(|p| [(p.value * factor, p.ci_low), (p.value * factor, p.ci_high)])
+                            .collect(),
+                        style: Style::Band,
+                    },
                 ],
+                log_y: true,
             }
         })
         .collect()
 }
 
-/// The limits a fragility picture shows: the explicit thresholds, or three points of the grid.
+/// The limits a fragility picture shows: the explicit thresholds, or the middle of the grid.
 fn shown_limits(run: &McRun, q: &str, explicit: &[f64]) -> Vec<f64> {
     if !explicit.is_empty() {
         return explicit.to_vec();
@@ -44,32 +65,71 @@ fn shown_limits(run: &McRun, q: &str, explicit: &[f64]) -> Vec<f64> {
     [grid.len() / 4, grid.len() / 2, 3 * grid.len() / 4].iter().filter_map(|&i| grid.get(i).copied()).collect()
 }
 
+/// One panel per shown (quantity, limit): the binned estimates with their Clopper–Pearson
+/// intervals as error bars, and the fitted lognormal fragility with its band over them.
 fn fragility_panels(run: &McRun) -> Vec<Panel> {
-    run.facts
-        .quantities
-        .iter()
-        .map(|(q, explicit)| {
-            let series = shown_limits(run, q, explicit)
-                .into_iter()
-                .map(|limit| Series {
-                    name: format!("> {limit:.4}"),
-                    points: run
-                        .fragility
-                        .iter()
-                        .filter(|r| &r.quantity == q && r.threshold == limit && r.exceedance.probability.is_finite())
-                        .map(|r| (0.5 * (r.speed_low_kmh + r.speed_high_kmh), r.exceedance.probability))
-                        .collect(),
-                    style: Style::LinePoints,
-                })
+    let mut panels = Vec::new();
+    for (q, explicit) in &run.facts.quantities {
+        let (factor, label) = force_axis(q, max_abs(run, q));
+        let limits = shown_limits(run, q, explicit);
+        let limits = if explicit.is_empty() { limits.get(1).copied().into_iter().collect() } else { limits };
+        for limit in limits {
+            let bins: Vec<_> = run
+                .fragility
+                .iter()
+                .filter(|r| &r.quantity == q && r.threshold == limit && r.exceedance.probability.is_finite())
                 .collect();
-            Panel {
-                title: format!("fragility: P({q} > limit | speed)"),
+            let mid = |r: &crate::stats::FragilityRow| 0.5 * (r.speed_low_kmh + r.speed_high_kmh);
+            let mut series = vec![
+                Series {
+                    name: "binned (0.5 km/h), Clopper-Pearson".into(),
+                    points: bins.iter().map(|r| (mid(r), r.exceedance.probability)).collect(),
+                    style: Style::Points,
+                },
+                Series {
+                    name: String::new(),
+                    points: bins
+                        .iter()
+                        .flat_map(|r| [(mid(r), r.exceedance.ci_low), (mid(r), r.exceedance.ci_high)])
+                        .collect(),
+                    style: Style::Intervals,
+                },
+            ];
+            let fit = run.fragility_fit.iter().find(|f| &f.quantity == q && f.threshold == limit);
+            if let (Some(f), Some(first), Some(last)) = (fit, bins.first(), bins.last()) {
+                let (a, b) = (first.speed_low_kmh.max(1e-3), last.speed_high_kmh);
+                let grid: Vec<f64> = (0..=120).map(|i| a + (b - a) * i as f64 / 120.0).collect();
+                let pts: Vec<(f64, f64, f64)> = grid.iter().map(|&v| curve_with_band(&f.fit, v)).collect();
+                series.push(Series {
+                    name: format!("fit: θ = {:.2} km/h, β = {:.3}", f.fit.median_kmh, f.fit.beta),
+                    points: grid.iter().zip(&pts).map(|(&v, p)| (v, p.0)).collect(),
+                    style: Style::Line,
+                });
+                series.push(Series {
+                    name: String::new(),
+                    points: grid.iter().zip(&pts).flat_map(|(&v, p)| [(v, p.1), (v, p.2)]).collect(),
+                    style: Style::Band,
+                });
+            }
+            panels.push(Panel {
+                title: format!("P({label} > {} | speed)", fmt_value(limit * factor)),
                 x_label: "impact speed (km/h)".into(),
                 y_label: "probability".into(),
                 series,
-            }
-        })
-        .collect()
+                log_y: false,
+            });
+        }
+    }
+    panels
+}
+
+/// A threshold for a title or table: 4 significant digits.
+fn fmt_value(v: f64) -> String {
+    if v != 0.0 && (v.abs() >= 1e4 || v.abs() < 1e-3) {
+        format!("{v:.3e}")
+    } else {
+        format!("{}", (v * 1e4).round() / 1e4)
+    }
 }
 
 fn histogram_panels(run: &McRun) -> Vec<Panel> {
@@ -96,9 +156,57 @@ fn histogram_panels(run: &McRun) -> Vec<Panel> {
                 x_label: name.clone(),
                 y_label: "density (histogram)".into(),
                 series: vec![Series { name: "sampled".into(), points, style: Style::Line }],
+                log_y: false,
             })
         })
         .collect()
+}
+
+/// The fitted fragility functions of the explicit thresholds (all of them in
+/// `fragility_fit.parquet`), and every (quantity, threshold) left out, with the reason.
+fn write_fits(s: &mut String, run: &McRun) {
+    let f = &run.facts;
+    let _ = writeln!(s, "\n## Fitted fragility functions\n");
+    let _ = writeln!(
+        s,
+        "P(quantity > threshold | v) = Φ(ln(v/θ)/β), fitted by maximum likelihood to the 0/1 outcome of every ok case against its impact speed v (Baker 2015, no binning); {:.0} % profile-likelihood intervals. `fragility_fit.parquet` holds the fit of every quantity and threshold that identifies one ({} fits); the band in `fragility.svg` is the envelope of the curves over the two intervals.\n",
+        100.0 * f.level,
+        run.fragility_fit.len()
+    );
+    let _ = writeln!(s, "| quantity | threshold | θ (km/h) | θ interval | β | β interval | exceed / cases |\n|---|---|---|---|---|---|---|");
+    for r in run
+        .fragility_fit
+        .iter()
+        .filter(|r| f.quantities.iter().any(|(q, t)| q == &r.quantity && t.contains(&r.threshold)))
+    {
+        let x = &r.fit;
+        let _ = writeln!(
+            s,
+            "| `{}` | {} | {:.3} | [{:.3}, {:.3}] | {:.3} | [{:.3}, {:.3}] | {} / {} |",
+            r.quantity,
+            fmt_value(r.threshold),
+            x.median_kmh,
+            x.median_low_kmh,
+            x.median_high_kmh,
+            x.beta,
+            x.beta_low,
+            x.beta_high,
+            x.n_exceed,
+            x.n
+        );
+    }
+    if run.fragility_unfitted.is_empty() {
+        let _ = writeln!(s, "\nEvery quantity and threshold identifies a fragility.");
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "\nLeft out of `fragility_fit.parquet` ({} pairs), not identifiable from these cases:\n",
+        run.fragility_unfitted.len()
+    );
+    for u in &run.fragility_unfitted {
+        let _ = writeln!(s, "- `{}` > {}: {}", u.quantity, fmt_value(u.threshold), u.reason);
+    }
 }
 
 /// Writes `summary.md`, `exceedance.svg`, `fragility.svg` and `inputs.svg` into `dir`.
@@ -183,5 +291,6 @@ pub fn write_summary(dir: &Path, run: &McRun) -> Result<()> {
     let _ = writeln!(s, "\nQuantities without thresholds in the study or on the command line are reported on an automatic grid of 25 thresholds from 0 to the largest value seen (all of them in `exceedance.parquet`; three shown here).\n");
     let _ = writeln!(s, "![exceedance curves](exceedance.svg)\n\n## Fragility against impact speed\n");
     let _ = writeln!(s, "`fragility.parquet` holds P(quantity > limit | impact speed in a 0.5 km/h bin) with intervals, for every threshold.\n\n![fragility curves](fragility.svg)");
+    write_fits(&mut s, run);
     write_atomic(&dir.join("summary.md"), s.as_bytes())
 }

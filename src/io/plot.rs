@@ -1,4 +1,6 @@
-//! SVG charts drawn with plotters: x–y panels of lines and markers, written atomically.
+//! SVG charts drawn with plotters: x–y panels of lines, markers, error bars and shaded bands, on a
+//! linear or a logarithmic probability axis, written atomically. Forces are shown in kN or MN
+//! ([`force_axis`]), never in raw newtons.
 
 use super::table::write_atomic;
 use crate::error::{Error, Result};
@@ -17,6 +19,9 @@ pub enum Style {
     /// Vertical error bars: the points come in pairs `(x, low), (x, high)`; drawn in the colour
     /// of the series before it, with no legend entry of their own.
     Intervals,
+    /// A shaded band: the points come in pairs `(x, low), (x, high)` with x increasing; filled in
+    /// the colour of the series before it, translucent, with no legend entry of its own.
+    Band,
 }
 
 /// One named series of `(x, y)` points.
@@ -34,6 +39,19 @@ pub struct Panel {
     pub x_label: String,
     pub y_label: String,
     pub series: Vec<Series>,
+    /// A logarithmic y axis (points with y <= 0 are left out; ticks labelled 1e-k).
+    pub log_y: bool,
+}
+
+/// How a per-case output is shown on an axis: `(factor, label)` with the value multiplied by
+/// `factor`. A force (`..._n`) is shown in MN when `max_abs_n` reaches 1 MN, else in kN; anything
+/// else keeps its unit (the suffix of its name).
+pub fn force_axis(quantity: &str, max_abs_n: f64) -> (f64, String) {
+    match quantity.strip_suffix("_n") {
+        Some(stem) if max_abs_n >= 1e6 => (1e-6, format!("{stem} (MN)")),
+        Some(stem) => (1e-3, format!("{stem} (kN)")),
+        None => (1.0, quantity.to_string()),
+    }
 }
 
 const PALETTE: [RGBColor; 6] = [
@@ -60,6 +78,39 @@ fn range(points: impl Iterator<Item = f64>, from_zero: bool) -> (f64, f64) {
     (if from_zero && lo >= 0.0 { lo } else { lo - pad }, hi + pad)
 }
 
+/// The panel in drawing coordinates: on a log axis y becomes log10 y; a point with y <= 0 is
+/// dropped, and so is an interval or band pair whose high end is not > 0; a low end <= 0 is put at
+/// the smallest positive value shown (the axis floor).
+fn on_axis(panel: &Panel) -> Panel {
+    if !panel.log_y {
+        return panel.clone();
+    }
+    let floor = panel
+        .series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.1))
+        .filter(|&y| y > 0.0)
+        .fold(f64::INFINITY, f64::min)
+        .min(1.0);
+    let series = panel
+        .series
+        .iter()
+        .map(|s| {
+            let points = match s.style {
+                Style::Intervals | Style::Band => s
+                    .points
+                    .chunks_exact(2)
+                    .filter(|p| p[1].1 > 0.0)
+                    .flat_map(|p| [(p[0].0, p[0].1.max(floor).log10()), (p[1].0, p[1].1.log10())])
+                    .collect(),
+                _ => s.points.iter().filter(|p| p.1 > 0.0).map(|&(x, y)| (x, y.log10())).collect(),
+            };
+            Series { name: s.name.clone(), points, style: s.style }
+        })
+        .collect();
+    Panel { series, ..panel.clone() }
+}
+
 /// Draws `panels` on a grid of `cols` columns into an SVG file.
 pub fn write_svg(path: &Path, panels: &[Panel], cols: usize) -> Result<()> {
     let cols = cols.max(1);
@@ -75,19 +126,34 @@ fn draw(svg: &mut String, size: (u32, u32), panels: &[Panel], rows: usize, cols:
     root.fill(&WHITE)?;
     let areas = root.split_evenly((rows, cols));
     for (panel, area) in panels.iter().zip(areas.iter()) {
+        let panel = &on_axis(panel);
         let xs = panel.series.iter().flat_map(|s| s.points.iter().map(|p| p.0));
         let ys = panel.series.iter().flat_map(|s| s.points.iter().map(|p| p.1));
         let (x0, x1) = range(xs, false);
-        let (y0, y1) = range(ys, true);
+        let (y0, y1) = range(ys, !panel.log_y);
         let mut chart = ChartBuilder::on(area)
             .caption(&panel.title, ("sans-serif", 18))
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(64)
             .build_cartesian_2d(x0..x1, y0..y1)?;
-        chart.configure_mesh().x_desc(&panel.x_label).y_desc(&panel.y_label).draw()?;
+        let log_label = |v: &f64| if (v - v.round()).abs() < 1e-9 { format!("1e{}", v.round()) } else { String::new() };
+        let mut mesh = chart.configure_mesh();
+        mesh.x_desc(&panel.x_label).y_desc(&panel.y_label);
+        if panel.log_y {
+            mesh.y_labels(((y1 - y0).ceil() as usize + 1).max(2) * 4).y_label_formatter(&log_label);
+        }
+        mesh.draw()?;
         let mut colour_index = 0;
         for s in &panel.series {
+            if s.style == Style::Band {
+                let color = PALETTE[(colour_index + PALETTE.len() - 1) % PALETTE.len()];
+                let lows = s.points.chunks_exact(2).map(|p| p[0]);
+                let highs: Vec<(f64, f64)> = s.points.chunks_exact(2).map(|p| p[1]).collect();
+                let outline: Vec<(f64, f64)> = lows.chain(highs.into_iter().rev()).collect();
+                chart.draw_series(std::iter::once(Polygon::new(outline, color.mix(0.2).filled())))?;
+                continue;
+            }
             if s.style == Style::Intervals {
                 let color = PALETTE[(colour_index + PALETTE.len() - 1) % PALETTE.len()];
                 for pair in s.points.chunks_exact(2) {

@@ -22,14 +22,7 @@ use rand_chacha::ChaCha20Rng;
 use rand_distr::StandardNormal;
 use statrs::distribution::{ContinuousCDF, Normal};
 
-/// Why a design cannot be made.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
-pub enum DesignError {
-    #[error("sampling.correlation cannot be combined with method = \"latin_hypercube\" here; use random sampling for correlated inputs")]
-    LatinWithCorrelation,
-    #[error("sampling.correlation: the rank correlations are inconsistent (the correlation matrix is not positive definite)")]
-    NotPositiveDefinite,
-}
+pub use crate::error::DesignError;
 
 /// A design: how to draw the random inputs of case `i`.
 #[derive(Debug, Clone)]
@@ -47,6 +40,20 @@ pub struct Design {
 fn uniform_open(rng: &mut ChaCha20Rng) -> f64 {
     // (k + 1/2) / 2^53 for a 53-bit k: strictly inside (0, 1), so every quantile is finite.
     ((rng.next_u64() >> 11) as f64 + 0.5) * (1.0 / (1u64 << 53) as f64)
+}
+
+/// The lower Cholesky factor `L` (row-major, zeros above the diagonal) of the normal-score
+/// correlation of `d` inputs with Spearman rank correlations `(i, j, ρ_s)`: `ρ = 2 sin(π ρ_s / 6)`.
+pub fn copula_cholesky(d: usize, correlations: &[(usize, usize, f64)]) -> Result<Vec<Vec<f64>>, DesignError> {
+    let mut r = Mat::<f64>::identity(d, d);
+    for &(i, j, rho_s) in correlations {
+        let rho = 2.0 * (std::f64::consts::PI * rho_s / 6.0).sin();
+        r[(i, j)] = rho;
+        r[(j, i)] = rho;
+    }
+    let llt = r.llt(Side::Lower).map_err(|_| DesignError::NotPositiveDefinite)?;
+    let l = llt.L();
+    Ok((0..d).map(|i| (0..d).map(|j| if j <= i { l[(i, j)] } else { 0.0 }).collect()).collect())
 }
 
 impl Design {
@@ -79,19 +86,7 @@ impl Design {
                 })
                 .collect()
         });
-        let chol = if correlations.is_empty() {
-            None
-        } else {
-            let mut r = Mat::<f64>::identity(d, d);
-            for &(i, j, rho_s) in correlations {
-                let rho = 2.0 * (std::f64::consts::PI * rho_s / 6.0).sin();
-                r[(i, j)] = rho;
-                r[(j, i)] = rho;
-            }
-            let llt = r.llt(Side::Lower).map_err(|_| DesignError::NotPositiveDefinite)?;
-            let l = llt.L();
-            Some((0..d).map(|i| (0..d).map(|j| if j <= i { l[(i, j)] } else { 0.0 }).collect()).collect())
-        };
+        let chol = if correlations.is_empty() { None } else { Some(copula_cholesky(d, correlations)?) };
         Ok(Design { names, dists, seed, lhs, chol, n })
     }
 

@@ -1,0 +1,161 @@
+//! `report.md` and `tail.svg` of a subset simulation run: the estimate with its interval, what crude
+//! Monte Carlo would have cost, the levels, the tail curve on a log probability axis with its band
+//! and the intermediate thresholds, the inputs, the design point in engineering units, the run's
+//! facts and a plain reading.
+
+use super::rare::RareRun;
+use crate::error::Result;
+use crate::io::plot::{force_axis, write_svg, Panel, Series, Style};
+use crate::io::write_atomic;
+use std::fmt::Write;
+use std::path::Path;
+
+fn tail_panel(run: &RareRun) -> Panel {
+    let f = &run.facts;
+    let max = run.tail.iter().map(|p| p.0.abs()).fold(f.threshold.abs(), f64::max);
+    let (k, label) = force_axis(&f.quantity, max);
+    let pts: Vec<_> = run.tail.iter().filter(|p| p.1 > 0.0).collect();
+    let mut p_level = 1.0;
+    let levels = f
+        .levels
+        .iter()
+        .map(|l| {
+            p_level *= l.conditional_probability;
+            (l.threshold * k, p_level)
+        })
+        .filter(|p| p.1 > 0.0)
+        .collect();
+    Panel {
+        title: format!("P({label} > y) by subset simulation, {:.0} % band", 100.0 * f.level),
+        x_label: format!("y: {label}"),
+        y_label: "probability of exceedance".into(),
+        series: vec![
+            Series {
+                name: "tail curve".into(),
+                points: pts.iter().map(|p| (p.0 * k, p.1)).collect(),
+                style: Style::Line,
+            },
+            Series {
+                name: String::new(),
+                points: pts.iter().flat_map(|p| [(p.0 * k, p.3), (p.0 * k, p.4)]).collect(),
+                style: Style::Band,
+            },
+            Series { name: "level thresholds".into(), points: levels, style: Style::Points },
+        ],
+        log_y: true,
+    }
+}
+
+/// Writes `report.md` and `tail.svg` into `dir`; `command` is the command line that made the run.
+pub fn write_report(dir: &Path, run: &RareRun, command: &str) -> Result<()> {
+    write_svg(&dir.join("tail.svg"), &[tail_panel(run)], 1)?;
+    let f = &run.facts;
+    let mut s = String::new();
+    let title = if f.title.is_empty() { &f.study } else { &f.title };
+    let _ = writeln!(s, "# Rare event: P({} > {}) — {title}\n", f.quantity, f.threshold);
+    let _ = writeln!(s, "```sh\n{command}\n```\n");
+    let pct = 100.0 * f.level;
+    let _ = writeln!(s, "| result | value |\n|---|---|");
+    let _ = writeln!(s, "| probability | {:.4e} |", f.probability);
+    let _ = writeln!(
+        s,
+        "| coefficient of variation | {:.3} (Au & Beck {:.3}, genealogical {:.3}; the larger is used) |",
+        f.cov, f.cov_au_beck, f.cov_genealogy
+    );
+    let _ = writeln!(s, "| {pct:.0} % interval | [{:.4e}, {:.4e}] |", f.ci_low, f.ci_high);
+    let _ = writeln!(s, "| model runs | {} ({} levels) |", f.model_runs, f.levels.len());
+    let _ =
+        writeln!(s, "| crude Monte Carlo runs for the same CoV | {:.3e} ((1 − P)/(P δ²)) |", f.crude_mc_runs_same_cov);
+    let _ = writeln!(s, "| runs not ok (not counted as exceeding) | {} |", f.n_failed);
+    let _ = writeln!(s, "| stop | {} |\n", f.stop);
+    let _ = writeln!(s, "## Reading\n\n{}\n", reading(run));
+    let _ = writeln!(s, "![tail curve](tail.svg)\n");
+    let _ = writeln!(s, "## Levels\n");
+    let _ = writeln!(
+        s,
+        "| level | threshold | conditional probability | samples | chains | acceptance | γ | δ | not ok |\n|---|---|---|---|---|---|---|---|---|"
+    );
+    for l in &f.levels {
+        let acc = l.acceptance_rate.map_or("–".to_string(), |a| format!("{a:.3}"));
+        let _ = writeln!(
+            s,
+            "| {} | {:.6} | {:.4} | {} | {} | {acc} | {:.2} | {:.3} | {} |",
+            l.level, l.threshold, l.conditional_probability, l.n, l.n_chains, l.gamma, l.cov, l.n_failed
+        );
+    }
+    let _ = writeln!(s, "\n## Inputs\n\n| parameter | distribution |\n|---|---|");
+    for (n, d) in &f.inputs {
+        let _ = writeln!(s, "| `{n}` | {d} |");
+    }
+    for (a, b, r) in &f.correlations {
+        let _ = writeln!(s, "\nRank (Spearman) correlation {r} between `{a}` and `{b}` (Gaussian copula).");
+    }
+    let _ = writeln!(s, "\n## Design point\n");
+    match (&f.design_point, f.design_point_quantity) {
+        (Some(dp), Some(y)) => {
+            let r = dp.iter().map(|(_, _, u)| u * u).sum::<f64>().sqrt();
+            let _ = writeln!(
+                s,
+                "The most likely failing inputs: of all samples above {} the one with the largest standard-normal density (|u| = {r:.3}; {} = {y:.6} there).\n",
+                f.threshold, f.quantity
+            );
+            let _ = writeln!(s, "| parameter | value | u (standard normal) |\n|---|---|---|");
+            for (n, x, u) in dp {
+                let _ = writeln!(s, "| `{n}` | {x:.6} | {u:.3} |");
+            }
+        }
+        _ => {
+            let _ = writeln!(s, "No sample exceeded {}: there is no design point.", f.threshold);
+        }
+    }
+    let _ = writeln!(s, "\n## Run\n\n| fact | value |\n|---|---|");
+    let _ = writeln!(s, "| study | `{}` |", f.study);
+    let _ = writeln!(s, "| railimpact version | {} |", f.version);
+    let _ = writeln!(s, "| method | {} |", f.method);
+    let _ = writeln!(s, "| seed | {} |", f.seed);
+    let _ = writeln!(s, "| samples per level N, p0, most levels | {}, {}, {} |", f.per_level, f.p0, f.max_levels);
+    let _ = writeln!(s, "| RK4 step h, t_end | {} s, {} s |", f.step_s, f.t_end_s);
+    let _ = writeln!(s, "| wall time | {:.2} s |", f.wall_time_s);
+    let _ = writeln!(
+        s,
+        "| throughput | {:.1} runs/s, {:.3e} case-steps/s |",
+        f.model_runs as f64 / f.wall_time_s,
+        f.case_steps as f64 / f.wall_time_s
+    );
+    write_atomic(&dir.join("report.md"), s.as_bytes())
+}
+
+/// A plain-language reading of the result.
+fn reading(run: &RareRun) -> String {
+    let f = &run.facts;
+    if !f.target_reached {
+        return format!(
+            "The run stopped before reaching {} ({}): the estimate {:.3e} is P({} > {:.6}), an upper bound on the probability asked for.",
+            f.threshold, f.stop, f.probability, f.quantity, f.final_threshold
+        );
+    }
+    let per = if f.probability > 0.0 { 1.0 / f.probability } else { f64::INFINITY };
+    let mut s = format!(
+        "About one coupling in {per:.3e} exceeds {} {} (P = {:.3e}, {:.0} % interval [{:.3e}, {:.3e}]). Subset simulation used {} model runs; crude Monte Carlo would need about {:.2e} runs for the same CoV {:.2}, {:.0} times as many.",
+        f.threshold,
+        f.quantity,
+        f.probability,
+        100.0 * f.level,
+        f.ci_low,
+        f.ci_high,
+        f.model_runs,
+        f.crude_mc_runs_same_cov,
+        f.cov,
+        f.crude_mc_runs_same_cov / f.model_runs as f64
+    );
+    if let Some(dp) = &f.design_point {
+        let lead = dp.iter().max_by(|a, b| a.2.abs().total_cmp(&b.2.abs()));
+        if let Some((n, x, u)) = lead {
+            let _ = write!(
+                s,
+                " The input furthest out at the design point is `{n}`: {x:.4} (u = {u:.2} in standard-normal space)."
+            );
+        }
+    }
+    s
+}
