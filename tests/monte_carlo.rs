@@ -187,7 +187,7 @@ fn outputs_are_bit_identical_across_threads_batch_sizes_and_shards() {
     mc::write_run(&out, &merged).unwrap();
     let single = dir.path().join("single");
     mc::write_run(&single, &one).unwrap();
-    for f in ["cases.parquet", "exceedance.parquet", "fragility.parquet"] {
+    for f in ["cases.parquet", "exceedance.parquet", "fragility.parquet", "fragility_fit.parquet"] {
         assert_eq!(std::fs::read(out.join(f)).unwrap(), std::fs::read(single.join(f)).unwrap(), "{f}");
     }
     // A missing shard is refused.

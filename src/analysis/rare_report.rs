@@ -136,9 +136,9 @@ fn reading(run: &RareRun) -> String {
     }
     let per = if f.probability > 0.0 { 1.0 / f.probability } else { f64::INFINITY };
     let mut s = format!(
-        "About one coupling in {per:.3e} exceeds {} {} (P = {:.3e}, {:.0} % interval [{:.3e}, {:.3e}]). Subset simulation used {} model runs; crude Monte Carlo would need about {:.2e} runs for the same CoV {:.2}, {:.0} times as many.",
-        f.threshold,
+        "In about one coupling in {per:.3e}, `{}` exceeds {} (P = {:.3e}, {:.0} % interval [{:.3e}, {:.3e}]). Subset simulation used {} model runs; crude Monte Carlo would need about {:.2e} runs for the same CoV {:.2}, {:.0} times as many.",
         f.quantity,
+        f.threshold,
         f.probability,
         100.0 * f.level,
         f.ci_low,

@@ -137,7 +137,8 @@ fn draw(svg: &mut String, size: (u32, u32), panels: &[Panel], rows: usize, cols:
             .x_label_area_size(40)
             .y_label_area_size(64)
             .build_cartesian_2d(x0..x1, y0..y1)?;
-        let log_label = |v: &f64| if (v - v.round()).abs() < 1e-9 { format!("1e{}", v.round()) } else { String::new() };
+        let log_label =
+            |v: &f64| if (v - v.round()).abs() < 1e-9 { format!("1e{}", v.round() as i64) } else { String::new() };
         let mut mesh = chart.configure_mesh();
         mesh.x_desc(&panel.x_label).y_desc(&panel.y_label);
         if panel.log_y {
@@ -185,7 +186,7 @@ fn draw(svg: &mut String, size: (u32, u32), panels: &[Panel], rows: usize, cols:
             .configure_series_labels()
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperLeft)
+            .position(if panel.log_y { SeriesLabelPosition::UpperRight } else { SeriesLabelPosition::UpperLeft })
             .draw()?;
     }
     root.present()?;

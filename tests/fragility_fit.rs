@@ -1,0 +1,77 @@
+//! Fitted fragility functions of a Monte Carlo run: `fragility_fit.parquet` with its schema, a fit
+//! whose median lies where the deterministic model says, the pairs that cannot be fitted left out
+//! and named in the summary, and plots with forces in kN or MN on a log probability axis.
+
+use railimpact::analysis::mc::{self, McOptions};
+use railimpact::io::table::read_parquet;
+use railimpact::io::Column;
+use railimpact::kernel::BatchOptions;
+use railimpact::study::load_study;
+use std::path::Path;
+
+fn options(samples: usize, extra: Vec<(String, f64)>) -> McOptions {
+    McOptions {
+        samples,
+        seed: 11,
+        shard: None,
+        target_cov: None,
+        level: 0.95,
+        extra_thresholds: extra,
+        batch: BatchOptions::default(),
+    }
+}
+
+#[test]
+fn run_writes_fitted_fragilities_and_names_what_it_left_out() {
+    // Speed uniform on [4, 9] km/h and the cushion's friction random: the slip of the lower lading
+    // is not a function of speed alone, so its exceedances overlap in speed and a fragility fits.
+    let sets: Vec<String> = [
+        "striking_car.speed_kmh={ dist = \"uniform\", min = 4.0, max = 9.0 }",
+        "lading.lower.mu={ dist = \"lognormal\", mean = 0.4, cov = 0.2 }",
+        "solver.step_s=1e-4",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let study = load_study(&Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/paper_case1.toml"), &sets).unwrap();
+    let extra = vec![("slip_lading_1_m".to_string(), 0.15), ("slip_lading_1_m".to_string(), 5.0)];
+    let run = mc::run(&study, &options(600, extra), &|_| {}).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    mc::write_run(dir.path(), &run).unwrap();
+    let t = read_parquet(&dir.path().join("fragility_fit.parquet")).unwrap();
+    assert_eq!(
+        t.names,
+        [
+            "quantity",
+            "threshold",
+            "median_kmh",
+            "beta",
+            "median_low",
+            "median_high",
+            "beta_low",
+            "beta_high",
+            "n",
+            "n_exceed"
+        ]
+    );
+    let Some(Column::Str(q)) = t.column("quantity") else { panic!("quantity column") };
+    let th = t.f64_column("threshold").unwrap();
+    let row = q.iter().zip(&th).position(|(q, t)| q == "slip_lading_1_m" && *t == 0.15).expect("a fit at 0.15 m");
+    let (median, lo, hi) = (
+        t.f64_column("median_kmh").unwrap()[row],
+        t.f64_column("median_low").unwrap()[row],
+        t.f64_column("median_high").unwrap()[row],
+    );
+    // At μ = 0.4 (about the median friction) the slip reaches 0.15 m near 7 km/h (paper case 1).
+    eprintln!("θ = {median:.3} km/h [{lo:.3}, {hi:.3}]");
+    assert!(lo < median && median < hi && (6.5..7.8).contains(&median));
+    assert!(!q.iter().zip(&th).any(|(q, t)| q == "slip_lading_1_m" && *t == 5.0), "no case slips 5 m");
+    let summary = std::fs::read_to_string(dir.path().join("summary.md")).unwrap();
+    assert!(
+        summary.contains("## Fitted fragility functions") && summary.contains("`slip_lading_1_m` > 5: no exceedances")
+    );
+    let ex = std::fs::read_to_string(dir.path().join("exceedance.svg")).unwrap();
+    assert!(ex.contains("peak_coupler_force (MN)") || ex.contains("peak_coupler_force (kN)"));
+    assert!(ex.contains("1e-2") && !ex.contains("peak_coupler_force_n"), "log axis and no raw newtons");
+    assert!(dir.path().join("fragility.svg").is_file());
+}
