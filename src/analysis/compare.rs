@@ -169,20 +169,22 @@ pub fn write_comparison(out: &Path, methods: &[Method], quantity: &str, command:
     let _ = writeln!(s, "\nCases outside the tested loops used the nearest tested loop (5 or 8 km/h): their slips rest on that extrapolation.\n\n![comparison](comparison.svg)");
     write_atomic(&out.join("comparison.md"), s.as_bytes())?;
     let mut series = Vec::new();
-    let width = limits.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min).min(1.0);
+    let (k, label) = crate::io::plot::force_axis(quantity, limits.iter().fold(0.0, |m: f64, v| m.max(v.abs())));
+    let width = limits.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min).min(1.0) * k;
     for (i, m) in methods.iter().enumerate() {
         let dx = width * 0.04 * (i as f64 - (methods.len() as f64 - 1.0) / 2.0);
         series.push(Series {
             name: m.title.clone(),
-            points: m.rows.iter().map(|r| (r.threshold + dx, r.probability)).collect(),
+            points: m.rows.iter().map(|r| (r.threshold * k + dx, r.probability)).collect(),
             style: Style::LinePoints,
         });
-        let bars = m.rows.iter().flat_map(|r| [(r.threshold + dx, r.ci_low), (r.threshold + dx, r.ci_high)]).collect();
+        let bars =
+            m.rows.iter().flat_map(|r| [(r.threshold * k + dx, r.ci_low), (r.threshold * k + dx, r.ci_high)]).collect();
         series.push(Series { name: String::new(), points: bars, style: Style::Intervals });
     }
     let panel = Panel {
         title: format!("P({quantity} > limit), 95 % Clopper-Pearson intervals"),
-        x_label: format!("limit on {quantity}"),
+        x_label: format!("limit on {label}"),
         y_label: "probability per coupling".into(),
         series,
         log_y: false,

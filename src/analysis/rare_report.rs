@@ -14,7 +14,16 @@ fn tail_panel(run: &RareRun) -> Panel {
     let f = &run.facts;
     let max = run.tail.iter().map(|p| p.0.abs()).fold(f.threshold.abs(), f64::max);
     let (k, label) = force_axis(&f.quantity, max);
-    let pts: Vec<_> = run.tail.iter().filter(|p| p.1 > 0.0).collect();
+    // At most about 800 points drawn (every k-th, and the last), so the picture stays small.
+    let stride = (run.tail.len() / 800).max(1);
+    let last = run.tail.len().saturating_sub(1);
+    let pts: Vec<_> = run
+        .tail
+        .iter()
+        .enumerate()
+        .filter(|(i, p)| p.1 > 0.0 && (i % stride == 0 || *i == last))
+        .map(|(_, p)| p)
+        .collect();
     let mut p_level = 1.0;
     let levels = f
         .levels

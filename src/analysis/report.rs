@@ -137,7 +137,8 @@ fn histogram_panels(run: &McRun) -> Vec<Panel> {
         .random_inputs
         .iter()
         .filter_map(|(name, desc)| {
-            let v = run.cases.f64_column(name)?;
+            let (k, label) = force_axis(name, max_abs(run, name));
+            let v: Vec<f64> = run.cases.f64_column(name)?.iter().map(|x| x * k).collect();
             let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
             let bins = 24;
             let width = if hi > lo { (hi - lo) / bins as f64 } else { 1.0 };
@@ -153,7 +154,7 @@ fn histogram_panels(run: &McRun) -> Vec<Panel> {
             }
             Some(Panel {
                 title: format!("{name}: {desc}"),
-                x_label: name.clone(),
+                x_label: label,
                 y_label: "density (histogram)".into(),
                 series: vec![Series { name: "sampled".into(), points, style: Style::Line }],
                 log_y: false,
