@@ -113,7 +113,7 @@ fn subset_simulation_covers_a_known_1e5_probability_with_under_1_percent_of_crud
         (runs, var) = (runs + f.model_runs as f64 / 10.0, var + f.cov * f.cov / 10.0);
         est.push(f.probability);
         let dp = f.design_point.as_ref().expect("a design point");
-        let speed = dp.iter().find(|(n, _, _)| n == SPEED).unwrap().1;
+        let speed = dp.iter().find(|d| d.name == SPEED).unwrap().value;
         let (lo, hi) = (v_star[0].min(v_star[1]), v_star[0].max(v_star[1]));
         assert!(speed > lo - 1e-3 && speed < hi + 0.5, "design-point speed {speed} vs critical {v_star:?}");
         assert!(f.design_point_quantity.unwrap() > s);

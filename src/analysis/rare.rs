@@ -60,6 +60,17 @@ pub struct LevelFacts {
     pub cov: f64,
 }
 
+/// One input at the design point.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DesignInput {
+    pub name: String,
+    /// In the parameter's file unit (`unit`).
+    pub value: f64,
+    pub unit: String,
+    /// Its standard normal coordinate.
+    pub u: f64,
+}
+
 /// The facts and results of a run, as written to `rare.json`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RareFacts {
@@ -92,8 +103,8 @@ pub struct RareFacts {
     pub max_levels: usize,
     pub inputs: Vec<(String, String)>,
     pub correlations: Vec<(String, String, f64)>,
-    /// The exceeding sample with the largest standard-normal density: (input, value in file unit, u).
-    pub design_point: Option<Vec<(String, f64, f64)>>,
+    /// The exceeding sample with the largest standard-normal density, input by input.
+    pub design_point: Option<Vec<DesignInput>>,
     /// The quantity at the design point.
     pub design_point_quantity: Option<f64>,
     pub levels: Vec<LevelFacts>,
@@ -192,7 +203,14 @@ pub fn run(study: &Study, opts: &RareOptions, progress: &(dyn Fn(usize) + Sync))
     let p = result.probability;
     let design_point = result.design_point.as_ref().map(|d| {
         let x = space.to_inputs(&d.u);
-        names.iter().zip(x).zip(&d.u).map(|((n, x), &u)| (n.clone(), x, u)).collect()
+        let params = study.params();
+        let unit = |n: &str| params.iter().find(|p| p.name == n).map_or("", |p| p.unit).to_string();
+        names
+            .iter()
+            .zip(x)
+            .zip(&d.u)
+            .map(|((n, x), &u)| DesignInput { name: n.clone(), value: x, unit: unit(n), u })
+            .collect()
     });
     let s = &study.sampling;
     let facts = RareFacts {

@@ -102,15 +102,15 @@ pub fn write_report(dir: &Path, run: &RareRun, command: &str) -> Result<()> {
     let _ = writeln!(s, "\n## Design point\n");
     match (&f.design_point, f.design_point_quantity) {
         (Some(dp), Some(y)) => {
-            let r = dp.iter().map(|(_, _, u)| u * u).sum::<f64>().sqrt();
+            let r = dp.iter().map(|d| d.u * d.u).sum::<f64>().sqrt();
             let _ = writeln!(
                 s,
                 "The most likely failing inputs: of all samples above {} the one with the largest standard-normal density (|u| = {r:.3}; {} = {y:.6} there).\n",
                 f.threshold, f.quantity
             );
-            let _ = writeln!(s, "| parameter | value | u (standard normal) |\n|---|---|---|");
-            for (n, x, u) in dp {
-                let _ = writeln!(s, "| `{n}` | {x:.6} | {u:.3} |");
+            let _ = writeln!(s, "| parameter | value | unit | u (standard normal) |\n|---|---|---|---|");
+            for d in dp {
+                let _ = writeln!(s, "| `{}` | {:.6} | {} | {:.3} |", d.name, d.value, d.unit, d.u);
             }
         }
         _ => {
@@ -158,11 +158,12 @@ fn reading(run: &RareRun) -> String {
         f.crude_mc_runs_same_cov / f.model_runs as f64
     );
     if let Some(dp) = &f.design_point {
-        let lead = dp.iter().max_by(|a, b| a.2.abs().total_cmp(&b.2.abs()));
-        if let Some((n, x, u)) = lead {
+        let lead = dp.iter().max_by(|a, b| a.u.abs().total_cmp(&b.u.abs()));
+        if let Some(d) = lead {
             let _ = write!(
                 s,
-                " The input furthest out at the design point is `{n}`: {x:.4} (u = {u:.2} in standard-normal space)."
+                " The input furthest out at the design point is `{}`: {:.4} {} (u = {:.2} in standard-normal space).",
+                d.name, d.value, d.unit, d.u
             );
         }
     }

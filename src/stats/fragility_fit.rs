@@ -76,8 +76,8 @@ pub enum Unidentifiable {
     NoSpeedSpread { speed_kmh: f64 },
     /// Every non-exceeding case is at or below every exceeding one: β → 0, no MLE.
     #[error(
-        "outcomes are perfectly separated by speed (no case exceeds at or below {max_not_exceeded_kmh} km/h, \
-         every case exceeds from {min_exceeded_kmh} km/h): β → 0 and the maximum-likelihood fit does not exist"
+        "outcomes are perfectly separated by speed (no case exceeds at or below {max_not_exceeded_kmh:.3} km/h, \
+         every case exceeds from {min_exceeded_kmh:.3} km/h): β → 0 and the maximum-likelihood fit does not exist"
     )]
     Separated { max_not_exceeded_kmh: f64, min_exceeded_kmh: f64 },
     /// Exceedances are not more frequent at higher speeds (fitted 1/β <= 0).
