@@ -77,6 +77,8 @@ pub enum Error {
     Parquet { path: PathBuf, source: parquet::errors::ParquetError },
     #[error("{path}: drawing failed: {source}")]
     Plot { path: PathBuf, source: Box<dyn std::error::Error + Send + Sync> },
+    #[error("{method}: {reason}")]
+    Method { method: &'static str, reason: String },
     #[error("cannot start {threads} worker threads: {source}")]
     ThreadPool { threads: usize, source: rayon::ThreadPoolBuildError },
 }

@@ -193,8 +193,9 @@ pub fn run(study: &Study, opts: &RareOptions, progress: &(dyn Fn(usize) + Sync))
         seed: opts.seed,
         level: opts.level,
     };
+    // The options were checked above, so what is left is a failure of the method itself.
     let result = subset_simulation(space.dims(), opts.threshold, &sopts, eval)
-        .map_err(|e| InputError::BadArgument { arg: "subset simulation".into(), reason: e.to_string() })?;
+        .map_err(|e| Error::Method { method: "subset simulation", reason: e.to_string() })?;
     if let Some(e) = failure.into_inner() {
         return Err(e);
     }
