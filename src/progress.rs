@@ -34,6 +34,21 @@ impl Progress {
         Progress::Lines { total: total as u64, done: AtomicU64::new(0), started: now, last: Mutex::new(now) }
     }
 
+    /// Progress of a count not known in advance (model runs of a rare-event run): a spinner on a
+    /// terminal, plain lines without a time left otherwise.
+    pub fn open_ended(quiet: bool) -> Progress {
+        if quiet {
+            return Progress::Quiet;
+        }
+        if std::io::stderr().is_terminal() {
+            let b = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
+            b.set_style(ProgressStyle::with_template("{spinner} {pos} model runs  {elapsed}").expect("template"));
+            return Progress::Bar(b);
+        }
+        let now = Instant::now();
+        Progress::Lines { total: 0, done: AtomicU64::new(0), started: now, last: Mutex::new(now) }
+    }
+
     /// `k` more cases are done (called from worker threads).
     pub fn inc(&self, k: usize) {
         match self {
@@ -47,6 +62,10 @@ impl Progress {
                 *last = Instant::now();
                 let secs = started.elapsed().as_secs_f64();
                 let rate = done as f64 / secs.max(1e-9);
+                if *total == 0 {
+                    eprintln!("progress: {done} model runs, {rate:.1} runs/s");
+                    return;
+                }
                 let left = total.saturating_sub(done) as f64 / rate.max(1e-9);
                 eprintln!(
                     "progress: {done}/{total} cases ({:.1} %), {rate:.1} cases/s, about {left:.0} s left",
