@@ -152,6 +152,11 @@ fn main() {
         max_steps: C(c.max_steps),
         settle_steps: C(c.settle_steps),
         energy_tolerance: C(c.energy_tolerance),
+        method: c.method,
+        tolerance_m: C(c.tolerance_m),
+        t_end_s: C(c.t_end_s),
+        settle_time_s: C(c.settle_time_s),
+        max_step_s: C(c.max_step_s),
     };
     let mut y = lift(&s.y0);
     let mut ws = Workspace::new(&s.topology);

@@ -222,9 +222,7 @@ pub fn simulate(path: &Path, set: &[String], trace: Option<&Path>, json: bool) -
         100.0 * fit.worst_relative_residual()
     );
     if outputs.loop_speed_extrapolated {
-        out!(
-            "note: the impact speed lies outside the tested loops; the nearest tested loop was used (extrapolated)"
-        );
+        out!("note: the impact speed lies outside the tested loops; the nearest tested loop was used (extrapolated)");
     }
     if outputs.gear_solid {
         out!("note: a draft gear closed past its solid travel; the solid stiffness carried the rest (gear_solid)");

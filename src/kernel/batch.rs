@@ -14,9 +14,8 @@
 //! the ISA, the thread count or the group a case falls in. Memory is bounded per chunk: a chunk's
 //! setups are built when it starts and only its per-case outputs are kept.
 
-use super::case::{run, Control, NoObserver, Track};
+use super::case::{Control, NoObserver, Track};
 use super::outputs::CaseOutputs;
-use super::rk4::Workspace;
 use super::setup::Setup;
 use crate::error::Error;
 use crate::model::gear::GearLaw;
@@ -241,11 +240,15 @@ fn run_group_as<L: GroupLane>(setups: &[Setup]) -> Vec<CaseOutputs> {
         max_steps: c(|c| c.max_steps),
         settle_steps: c(|c| c.settle_steps),
         energy_tolerance: c(|c| c.energy_tolerance),
+        method: setups[0].control.method,
+        tolerance_m: c(|c| c.tolerance_m),
+        t_end_s: c(|c| c.t_end_s),
+        settle_time_s: c(|c| c.settle_time_s),
+        max_step_s: c(|c| c.max_step_s),
     };
     let mut y: Vec<L> = (0..topo.state_len()).map(|i| pack(n, |l| setups[l].y0[i])).collect();
-    let mut ws = Workspace::new(topo);
     let mut track = Track::new(topo, &p, &y);
-    run(topo, &mut p, &ctl, &mut y, &mut ws, &mut track, &mut NoObserver);
+    super::advance(topo, &mut p, &ctl, &mut y, &mut track, &mut NoObserver);
     let y = unpack_vec(&y);
     unpack_track(&track)
         .into_iter()
@@ -264,6 +267,7 @@ fn unpack_vec<L: GroupLane>(v: &[L]) -> Vec<Vec<f64>> {
 /// A group's track, one scalar track per lane.
 fn unpack_track<L: GroupLane>(t: &Track<L>) -> Vec<Track<f64>> {
     let one = |w: L| w.to_array();
+    let (time, rest_time, rejected) = (one(t.time_s), one(t.rest_time_s), one(t.rejected));
     let (status, steps, rest, travel, force, e0, res, brk) = (
         one(t.status),
         one(t.steps),
@@ -300,6 +304,9 @@ fn unpack_track<L: GroupLane>(t: &Track<L>) -> Vec<Track<f64>> {
             work_break_j: brk[l],
             initial_energy_j: e0[l],
             energy_residual_j: res[l],
+            time_s: time[l],
+            rest_time_s: rest_time[l],
+            rejected: rejected[l],
         })
         .collect()
 }

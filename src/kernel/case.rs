@@ -52,6 +52,30 @@ pub mod code {
     pub const NOT_SETTLED: f64 = 3.0;
 }
 
+/// The integration method of a case (`solver.method`), the same for every lane of a group.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Method {
+    /// Classic fixed-step RK4 (seed eq. 4.5), this module's [`run`].
+    #[default]
+    Rk4,
+    /// The per-lane adaptive Rosenbrock 2(3) method of [`super::adaptive`].
+    Adaptive,
+}
+
+impl Method {
+    pub const ALL: [Method; 2] = [Method::Rk4, Method::Adaptive];
+    /// Its name in study files (`solver.method`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Method::Rk4 => "rk4",
+            Method::Adaptive => "adaptive",
+        }
+    }
+    pub fn parse(s: &str) -> Option<Method> {
+        Method::ALL.into_iter().find(|m| m.as_str() == s)
+    }
+}
+
 /// Solver settings of one case (or one per lane).
 #[derive(Debug, Clone, Copy)]
 pub struct Control<L> {
@@ -63,6 +87,34 @@ pub struct Control<L> {
     pub settle_steps: L,
     /// Allowed energy-balance residual as a fraction of the initial energy.
     pub energy_tolerance: L,
+    /// Which integrator runs (not per lane: one per group).
+    pub method: Method,
+    /// Adaptive method: local error tolerance on positions (m).
+    pub tolerance_m: L,
+    /// Adaptive method: latest end of a case (s).
+    pub t_end_s: L,
+    /// Adaptive method: how long the rest criterion must hold (s).
+    pub settle_time_s: L,
+    /// Adaptive method: largest step (s).
+    pub max_step_s: L,
+}
+
+impl Control<f64> {
+    /// RK4 settings: step `h`, end time, settle time and energy tolerance (the adaptive
+    /// method's fields at their defaults for that end and settle time).
+    pub fn rk4(step_s: f64, t_end_s: f64, settle_time_s: f64, energy_tolerance: f64) -> Self {
+        Control {
+            step_s,
+            max_steps: (t_end_s / step_s - 1e-9).ceil(),
+            settle_steps: (settle_time_s / step_s).round().max(1.0),
+            energy_tolerance,
+            method: Method::Rk4,
+            tolerance_m: super::adaptive::DEFAULT_TOLERANCE_M,
+            t_end_s,
+            settle_time_s,
+            max_step_s: super::adaptive::max_step_s(settle_time_s),
+        }
+    }
 }
 
 /// What the step loop tracks for each lane.
@@ -98,6 +150,12 @@ pub struct Track<L> {
     pub initial_energy_j: L,
     /// `E₀ − (E_kin + E_stored + W_gear + W_friction + W_damping + W_break)` at the end (J).
     pub energy_residual_j: L,
+    /// Adaptive method: the case's time (s).
+    pub time_s: L,
+    /// Adaptive method: time over which the rest criterion has held (s).
+    pub rest_time_s: L,
+    /// Adaptive method: rejected trial steps.
+    pub rejected: L,
 }
 
 impl<L: Lane> Track<L> {
@@ -120,6 +178,9 @@ impl<L: Lane> Track<L> {
             work_break_j: z,
             initial_energy_j: mechanical_energy(topo, p, y0),
             energy_residual_j: z,
+            time_s: z,
+            rest_time_s: z,
+            rejected: z,
         }
     }
 }
@@ -152,8 +213,6 @@ pub fn run<L: Lane, O: Observer<L>>(
     let zero = L::splat(0.0);
     let one = L::splat(1.0);
     let running_code = L::splat(code::RUNNING + 0.5);
-    let rest_speed = L::splat(REST_SPEED_M_S);
-    let rest_force = L::splat(REST_FORCE_N);
     let any_breakable = topo.elements.iter().any(|s| s.kind.can_break());
     let mut step = 0usize;
     loop {
@@ -165,27 +224,11 @@ pub fn run<L: Lane, O: Observer<L>>(
             break_elements(topo, p, y, running, track);
         }
         let c = first_stage(topo, p, y, ws);
-        observe_extremes(topo, y, ws, &c, running, track);
+        observe_extremes(topo, y, &ws.k1, &ws.element_force_n, &c, running, track);
 
         // Stopping rule on y_n.
-        let mut sum = zero;
-        for &v in y.iter() {
-            sum = sum + v;
-        }
-        let finite = sum.is_finite();
-        let mut at_rest = L::and(c.travel_m.le(zero), c.closing_speed_m_s.le(zero));
-        ws.body_scratch.fill(zero);
-        for (e, slot) in topo.elements.iter().enumerate() {
-            let dv = y[topo.v(slot.anchor)] - y[topo.v(slot.body)];
-            at_rest = L::and(at_rest, dv.abs().le(rest_speed));
-            let el = ws.element_elastic_n[e];
-            ws.body_scratch[slot.body] = ws.body_scratch[slot.body] + el;
-            ws.body_scratch[slot.anchor] = ws.body_scratch[slot.anchor] - el;
-        }
-        for j in 0..topo.n_ladings() {
-            let held = capacity_n(&p.elements[j]) + rest_force;
-            at_rest = L::and(at_rest, ws.body_scratch[FIRST_LADING + j].abs().le(held));
-        }
+        let finite = all_finite(y);
+        let at_rest = rest_test(topo, p, y, &c, &ws.element_elastic_n, &mut ws.body_scratch);
         track.rest_steps = L::select(at_rest, track.rest_steps + one, zero);
         let settled = ctl.settle_steps.le(track.rest_steps);
         let out_of_time = ctl.max_steps.le(track.steps);
@@ -204,6 +247,52 @@ pub fn run<L: Lane, O: Observer<L>>(
         track.steps = L::select(active, track.steps + one, track.steps);
         step += 1;
     }
+    close_energy(topo, p, ctl, y, track);
+}
+
+/// Whether every entry of `y` is finite (their sum is).
+#[inline(always)]
+pub(crate) fn all_finite<L: Lane>(y: &[L]) -> L::Mask {
+    let mut sum = L::splat(0.0);
+    for &v in y.iter() {
+        sum = sum + v;
+    }
+    sum.is_finite()
+}
+
+/// The rest criterion of the module doc on `y` (with its coupler quantities and the elastic
+/// element forces of its evaluation); `body_scratch` holds one value per body.
+#[inline(always)]
+pub(crate) fn rest_test<L: Lane>(
+    topo: &Topology,
+    p: &Params<L>,
+    y: &[L],
+    c: &Coupler<L>,
+    element_elastic_n: &[L],
+    body_scratch: &mut [L],
+) -> L::Mask {
+    let zero = L::splat(0.0);
+    let rest_speed = L::splat(REST_SPEED_M_S);
+    let rest_force = L::splat(REST_FORCE_N);
+    let mut at_rest = L::and(c.travel_m.le(zero), c.closing_speed_m_s.le(zero));
+    body_scratch.fill(zero);
+    for (e, slot) in topo.elements.iter().enumerate() {
+        let dv = y[topo.v(slot.anchor)] - y[topo.v(slot.body)];
+        at_rest = L::and(at_rest, dv.abs().le(rest_speed));
+        let el = element_elastic_n[e];
+        body_scratch[slot.body] = body_scratch[slot.body] + el;
+        body_scratch[slot.anchor] = body_scratch[slot.anchor] - el;
+    }
+    for j in 0..topo.n_ladings() {
+        let held = capacity_n(&p.elements[j]) + rest_force;
+        at_rest = L::and(at_rest, body_scratch[FIRST_LADING + j].abs().le(held));
+    }
+    at_rest
+}
+
+/// The energy residual at the end, and status unstable where it is over tolerance.
+#[inline(always)]
+pub(crate) fn close_energy<L: Lane>(topo: &Topology, p: &Params<L>, ctl: &Control<L>, y: &[L], track: &mut Track<L>) {
     let mut absorbed = mechanical_energy(topo, p, y);
     absorbed = absorbed + y[topo.w_gear()] + y[topo.w_friction()] + y[topo.w_damping()] + track.work_break_j;
     track.energy_residual_j = track.initial_energy_j - absorbed;
@@ -226,7 +315,13 @@ impl<L: Lane> LtAbs for L {
 
 /// Breaks, in the running lanes, every breakable element that carries its breaking load in `y`.
 #[inline(always)]
-fn break_elements<L: Lane>(topo: &Topology, p: &mut Params<L>, y: &[L], running: L::Mask, track: &mut Track<L>) {
+pub(crate) fn break_elements<L: Lane>(
+    topo: &Topology,
+    p: &mut Params<L>,
+    y: &[L],
+    running: L::Mask,
+    track: &mut Track<L>,
+) {
     for (e, slot) in topo.elements.iter().enumerate() {
         if !slot.kind.can_break() {
             continue;
@@ -252,12 +347,14 @@ fn break_elements<L: Lane>(topo: &Topology, p: &mut Params<L>, y: &[L], running:
     }
 }
 
-/// Updates the running extremes with the state at a step's start and its `K1` evaluation.
+/// Updates the running extremes with a state and its derivative evaluation (RK4: a step's start
+/// and its `K1`).
 #[inline(always)]
-fn observe_extremes<L: Lane>(
+pub(crate) fn observe_extremes<L: Lane>(
     topo: &Topology,
     y: &[L],
-    ws: &Workspace<L>,
+    dydt: &[L],
+    element_force_n: &[L],
     c: &Coupler<L>,
     running: L::Mask,
     track: &mut Track<L>,
@@ -275,9 +372,9 @@ fn observe_extremes<L: Lane>(
     track.max_gear_travel_m = keep_max(track.max_gear_travel_m, c.travel_m);
     track.peak_coupler_force_n = keep_max(track.peak_coupler_force_n, c.force_n.abs());
     for b in 0..topo.n_bodies() {
-        track.peak_accel_m_s2[b] = keep_max(track.peak_accel_m_s2[b], ws.k1[topo.v(b)].abs());
+        track.peak_accel_m_s2[b] = keep_max(track.peak_accel_m_s2[b], dydt[topo.v(b)].abs());
     }
-    for (e, f) in ws.element_force_n.iter().enumerate() {
+    for (e, f) in element_force_n.iter().enumerate() {
         track.peak_element_force_n[e] = keep_max(track.peak_element_force_n[e], f.abs());
     }
 }

@@ -5,14 +5,17 @@
 //! lockstep on all cores. The kernel imports only the model, never does IO and never allocates
 //! inside its step loop.
 
+pub mod adaptive;
 pub mod batch;
 pub mod case;
+mod ldl;
 pub mod outputs;
 pub mod rk4;
+pub mod rosenbrock;
 pub mod setup;
 
 pub use batch::{evaluate, BatchOptions, Isa, Kernel, LANES};
-pub use case::{run, Control, NoObserver, Observer, Track};
+pub use case::{run, Control, Method, NoObserver, Observer, Track};
 pub use outputs::{CaseOutputs, Status};
 pub use rk4::Workspace;
 pub use setup::Setup;
@@ -21,10 +24,28 @@ pub use setup::Setup;
 pub fn simulate_with<O: Observer<f64>>(s: &Setup, observer: &mut O) -> (CaseOutputs, Vec<f64>) {
     let mut y = s.y0.clone();
     let mut p = s.params.clone();
-    let mut ws = Workspace::new(&s.topology);
     let mut track = Track::new(&s.topology, &p, &y);
-    run(&s.topology, &mut p, &s.control, &mut y, &mut ws, &mut track, observer);
+    advance(&s.topology, &mut p, &s.control, &mut y, &mut track, observer);
     (CaseOutputs::from_track(s, &track, &y), y)
+}
+
+/// Runs every lane from `y` to its end with the method `ctl` names (its buffers made here,
+/// before the loop).
+#[inline(always)]
+pub fn advance<L: crate::model::Lane, O: Observer<L>>(
+    topo: &crate::model::system::Topology,
+    p: &mut crate::model::system::Params<L>,
+    ctl: &Control<L>,
+    y: &mut [L],
+    track: &mut Track<L>,
+    observer: &mut O,
+) {
+    match ctl.method {
+        Method::Rk4 => run(topo, p, ctl, y, &mut Workspace::new(topo), track, observer),
+        Method::Adaptive => {
+            adaptive::run(topo, p, ctl, y, &mut rosenbrock::RosenbrockWorkspace::new(topo), track, observer)
+        }
+    }
 }
 
 /// Runs one case on the scalar path.

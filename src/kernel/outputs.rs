@@ -13,7 +13,7 @@
 //! was used) and `gear_solid` (a gear closed past its solid travel); and each element's outputs,
 //! `peak_force_<NAME>_n` and `broken_<NAME>`. `status` is kept apart as a [`Status`].
 
-use super::case::{code, Track};
+use super::case::{code, Method, Track};
 use super::Setup;
 use crate::model::element::Output;
 use crate::model::system::{Topology, FIRST_LADING, STRUCK_CAR};
@@ -111,7 +111,10 @@ impl CaseOutputs {
             peak_accel_m_s2: track.peak_accel_m_s2.clone(),
             energy_residual_j: track.energy_residual_j,
             initial_energy_j: track.initial_energy_j,
-            end_time_s: track.steps * s.control.step_s,
+            end_time_s: match s.control.method {
+                Method::Rk4 => track.steps * s.control.step_s,
+                Method::Adaptive => track.time_s,
+            },
             steps: track.steps as u64,
             slip_towards_impact_m: track.max_towards_impact_m.clone(),
             slip_away_from_impact_m: track.max_away_from_impact_m.clone(),

@@ -8,10 +8,10 @@
 //! `e = k (d − gap)`). Stored energy `k (d − gap)² / 2` while `d > gap`. Output:
 //! `peak_force_<NAME>_n`.
 
-use super::element::{Attach, Coeffs, Context, Element, Eval, Output, COEFFS};
+use super::element::{Attach, Coeffs, Context, Element, Eval, Output, Partials, COEFFS};
 use super::lane::Lane;
 use super::param::{index_of, ParamSpec, Range};
-use super::spring_damper::{one_sided, one_sided_coefficients, one_sided_energy};
+use super::spring_damper::{one_sided, one_sided_coefficients, one_sided_energy, one_sided_partials};
 
 /// The blocking.
 pub struct Blocking;
@@ -42,6 +42,11 @@ impl Element for Blocking {
     #[inline(always)]
     fn energy<L: Lane>(c: &Coeffs<L>, dx: L) -> L {
         one_sided_energy(c, dx)
+    }
+
+    #[inline(always)]
+    fn partials<L: Lane>(c: &Coeffs<L>, dx: L, dv: L) -> Partials<L> {
+        one_sided_partials(c, dx, dv)
     }
 
     fn outputs(_: &[f64]) -> &'static [Output] {

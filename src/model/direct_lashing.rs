@@ -13,10 +13,10 @@
 //! lost in the break (`work_lashing_break_j`). Outputs: `peak_force_<NAME>_n`, and `broken_<NAME>`
 //! (0/1) when a breaking load is given; a broken lashing is a result, not a failure.
 
-use super::element::{Attach, Coeffs, Context, Element, Eval, Output, COEFFS};
+use super::element::{Attach, Coeffs, Context, Element, Eval, Output, Partials, COEFFS};
 use super::lane::Lane;
 use super::param::{index_of, ParamSpec, Range};
-use super::spring_damper::{layout, one_sided, one_sided_coefficients, one_sided_energy, one_sided_outputs};
+use super::spring_damper::{layout, one_sided, one_sided_coefficients, one_sided_energy, one_sided_partials, one_sided_outputs};
 
 /// The direct lashing.
 pub struct DirectLashing;
@@ -58,6 +58,11 @@ impl Element for DirectLashing {
     #[inline(always)]
     fn energy<L: Lane>(c: &Coeffs<L>, dx: L) -> L {
         one_sided_energy(c, dx)
+    }
+
+    #[inline(always)]
+    fn partials<L: Lane>(c: &Coeffs<L>, dx: L, dv: L) -> Partials<L> {
+        one_sided_partials(c, dx, dv)
     }
 
     /// Breaks where the intact lashing's tension reaches the breaking load.

@@ -49,6 +49,24 @@ pub struct Eval<L> {
     pub damping_w: L,
 }
 
+/// The slopes of an element's force: `∂f/∂dx` (N/m) and `∂f/∂dv` (N s/m), the entries an
+/// implicit integrator needs (the adaptive method's Jacobian, `kernel::rosenbrock`). Where the
+/// force law has a kink (a clamp's edge, a one-sided element engaging) either side's slope will do.
+#[derive(Debug, Clone, Copy)]
+pub struct Partials<L> {
+    pub stiffness_n_per_m: L,
+    pub damping_n_s_per_m: L,
+}
+
+impl<L: Lane> Partials<L> {
+    /// No slope.
+    #[inline(always)]
+    pub fn zero() -> Self {
+        let z = L::splat(0.0);
+        Partials { stiffness_n_per_m: z, damping_n_s_per_m: z }
+    }
+}
+
 impl<L: Lane> Eval<L> {
     /// No force and no power.
     #[inline(always)]
@@ -96,6 +114,11 @@ pub trait Element {
     fn eval<L: Lane>(c: &Coeffs<L>, dx: L, dv: L) -> Eval<L>;
     /// Energy stored in the element (J).
     fn energy<L: Lane>(c: &Coeffs<L>, dx: L) -> L;
+    /// The slopes of [`Element::eval`]'s force at `dx`, `dv`. Default: none (no force).
+    #[inline(always)]
+    fn partials<L: Lane>(_c: &Coeffs<L>, _dx: L, _dv: L) -> Partials<L> {
+        Partials::zero()
+    }
     /// Lanes in which the element breaks while carrying `force_n`. Default: it never breaks.
     #[inline(always)]
     fn breaks<L: Lane>(_c: &Coeffs<L>, _force_n: L) -> L::Mask {
@@ -174,6 +197,10 @@ macro_rules! elements {
             #[inline(always)]
             pub fn energy<L: $crate::model::Lane>(self, c: &$crate::model::element::Coeffs<L>, dx: L) -> L {
                 match self { $(Kind::$variant => <$module::$ty as $crate::model::element::Element>::energy(c, dx)),* }
+            }
+            #[inline(always)]
+            pub fn partials<L: $crate::model::Lane>(self, c: &$crate::model::element::Coeffs<L>, dx: L, dv: L) -> $crate::model::element::Partials<L> {
+                match self { $(Kind::$variant => <$module::$ty as $crate::model::element::Element>::partials(c, dx, dv)),* }
             }
             #[inline(always)]
             pub fn breaks<L: $crate::model::Lane>(self, c: &$crate::model::element::Coeffs<L>, force_n: L) -> L::Mask {

@@ -7,7 +7,7 @@
 //! and of everything stacked on it plus any clamping force of top-over lashings. Stored energy
 //! `k Δx² / 2`; dissipated power `μN sat(Δv/v0) Δv` (friction) and `c Δv²` (damping), both >= 0.
 
-use super::element::{Attach, Coeffs, Context, Element, Eval, COEFFS};
+use super::element::{Attach, Coeffs, Context, Element, Eval, Partials, COEFFS};
 use super::lane::Lane;
 use super::param::{ParamSpec, Range};
 use super::spring_damper::spring_damper_force;
@@ -43,6 +43,16 @@ impl Element for Friction {
     #[inline(always)]
     fn energy<L: Lane>(c: &Coeffs<L>, dx: L) -> L {
         L::splat(0.5) * c[K] * dx * dx
+    }
+
+    /// Inside the switching band `|Δv| <= v0` the friction is a damper of `μN / v0` (the stiff
+    /// term of the model, seed eq. 4.4); outside it has no slope.
+    #[inline(always)]
+    fn partials<L: Lane>(c: &Coeffs<L>, _dx: L, dv: L) -> Partials<L> {
+        let z = L::splat(0.0);
+        let in_band = (dv * c[INV_V0]).abs().le(L::splat(1.0));
+        let band = L::select(in_band, c[CAPACITY] * c[INV_V0], z);
+        Partials { stiffness_n_per_m: c[K], damping_n_s_per_m: band + c[C] }
     }
 }
 

@@ -80,3 +80,40 @@ pub fn gear_force<L: Lane>(law: &GearLaw<L>, travel_m: L, closing_speed_m_s: L) 
     let force = unload + (load - unload) * w + solid;
     L::select(travel_m.gt(zero), force, zero)
 }
+
+/// `dF/dξ` of a branch polynomial (N), by Horner's rule on the derivative's coefficients.
+#[inline(always)]
+fn poly_slope<L: Lane>(c: &[L; GEAR_COEFFS], x: L) -> L {
+    let mut acc = L::splat(GEAR_DEGREE as f64) * c[GEAR_DEGREE];
+    for j in (1..GEAR_DEGREE).rev() {
+        acc = acc * x + L::splat(j as f64) * c[j];
+    }
+    acc
+}
+
+/// The slopes of [`gear_force`]: `∂F/∂Δx` (N/m, per metre of one gear's travel) and `∂F/∂Δv`
+/// (N s/m). Inside the blend band `|Δv| < v_g` the hysteresis acts as a damper of
+/// `(F_load − F_unload) / (2 v_g)`, the model's stiffest term when the gear locks at its turning
+/// point; for the adaptive method's Jacobian (`kernel::rosenbrock`).
+#[inline(always)]
+pub fn gear_partials<L: Lane>(law: &GearLaw<L>, travel_m: L, closing_speed_m_s: L) -> (L, L) {
+    let zero = L::splat(0.0);
+    let one = L::splat(1.0);
+    let half = L::splat(0.5);
+    let xi = travel_m * law.inv_travel_ref_per_m;
+    let inside = xi.le(one);
+    let xi_in = xi.clamp(zero, one);
+    let beyond = xi - xi_in;
+    let load = poly(&law.load_n, xi_in) + law.load_end_slope_n * beyond;
+    let unload = poly(&law.unload_n, xi_in) + law.unload_end_slope_n * beyond;
+    let load_slope = L::select(inside, poly_slope(&law.load_n, xi_in), law.load_end_slope_n);
+    let unload_slope = L::select(inside, poly_slope(&law.unload_n, xi_in), law.unload_end_slope_n);
+    let s = closing_speed_m_s * law.inv_switching_speed_s_per_m;
+    let in_band = s.abs().le(one);
+    let w = half + half * s.clamp(-one, one);
+    let solid = L::select(law.solid_travel_m.le(travel_m), law.solid_stiffness_n_per_m, zero);
+    let stiffness = (unload_slope + (load_slope - unload_slope) * w) * law.inv_travel_ref_per_m + solid;
+    let damping = L::select(in_band, (load - unload) * half * law.inv_switching_speed_s_per_m, zero);
+    let open = travel_m.gt(zero);
+    (L::select(open, stiffness, zero), L::select(open, damping, zero))
+}

@@ -9,6 +9,7 @@
 
 pub mod element;
 pub mod gear;
+pub mod jacobian;
 pub mod lane;
 #[cfg(test)]
 mod lane_check;

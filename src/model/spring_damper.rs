@@ -11,7 +11,7 @@
 //! `c ḋ² >= 0` where the damper acts and `−e ḋ > 0` where the clamp holds `P` at zero (that
 //! happens only with `ḋ < −e/c < 0`).
 
-use super::element::{Attach, Coeffs, Context, Element, Eval, Output, COEFFS};
+use super::element::{Attach, Coeffs, Context, Element, Eval, Output, Partials, COEFFS};
 use super::lane::Lane;
 use super::param::{ParamSpec, Range};
 
@@ -39,6 +39,11 @@ impl Element for SpringDamper {
     #[inline(always)]
     fn energy<L: Lane>(c: &Coeffs<L>, dx: L) -> L {
         L::splat(0.5) * c[0] * dx * dx
+    }
+
+    #[inline(always)]
+    fn partials<L: Lane>(c: &Coeffs<L>, _dx: L, _dv: L) -> Partials<L> {
+        Partials { stiffness_n_per_m: c[0], damping_n_s_per_m: c[1] }
     }
 }
 
@@ -80,6 +85,21 @@ pub fn one_sided<L: Lane>(c: &Coeffs<L>, dx: L, dv: L) -> Eval<L> {
     let p = L::select(engaged, (e + c[C] * rate).max(z), z) * c[LIVE];
     let elastic = L::select(engaged, e, z) * c[LIVE];
     Eval { force_n: c[SIGN] * p, elastic_n: c[SIGN] * elastic, friction_w: z, damping_w: (p - elastic) * rate }
+}
+
+/// Slopes of a one-sided element's force on the lading: `k` and `c` where the damped force acts
+/// (`e > 0` and `e + c ḋ > 0`), none elsewhere (`d = sign · dx`, so the sign squares away).
+#[inline(always)]
+pub fn one_sided_partials<L: Lane>(c: &Coeffs<L>, dx: L, dv: L) -> Partials<L> {
+    use layout::*;
+    let z = L::splat(0.0);
+    let (d, rate) = (c[SIGN] * dx, c[SIGN] * dv);
+    let e = c[K] * d + c[E0];
+    let acts = L::and(e.gt(z), (e + c[C] * rate).gt(z));
+    Partials {
+        stiffness_n_per_m: L::select(acts, c[K], z) * c[LIVE],
+        damping_n_s_per_m: L::select(acts, c[C], z) * c[LIVE],
+    }
 }
 
 /// Energy stored in a one-sided element (J).

@@ -93,8 +93,12 @@ pub struct DraftGear {
 /// Integrator and stopping settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Solver {
-    /// RK4 step `h` (s).
+    /// The integrator (`method = "rk4"` or `"adaptive"`).
+    pub method: crate::kernel::Method,
+    /// RK4 step `h` (s); method `rk4` only.
     pub step_s: f64,
+    /// Local error tolerance on positions (m); method `adaptive` only.
+    pub tolerance_m: f64,
     /// Friction switching speed `v0` of seed eq. 4.4 (m/s).
     pub friction_switching_speed_m_s: f64,
     /// Latest end of a case (s).

@@ -28,6 +28,7 @@ pub enum ParamId {
     SolidStiffness,
     GearSwitchingSpeed,
     Step,
+    Tolerance,
     FrictionSwitchingSpeed,
     TEnd,
     SettleTime,
@@ -92,6 +93,7 @@ impl Study {
         push("draft_gear.switching_speed_m_s".into(), GearSwitchingSpeed, "m/s", g.switching_speed_m_s);
         let s = &self.solver;
         push("solver.step_s".into(), Step, "s", s.step_s);
+        push("solver.tolerance_m".into(), Tolerance, "m", s.tolerance_m);
         push(
             "solver.friction_switching_speed_m_s".into(),
             FrictionSwitchingSpeed,
@@ -134,6 +136,7 @@ impl Study {
             SolidStiffness => self.draft_gear.solid_stiffness_n_per_m = value,
             GearSwitchingSpeed => self.draft_gear.switching_speed_m_s = value,
             Step => self.solver.step_s = value,
+            Tolerance => self.solver.tolerance_m = value,
             FrictionSwitchingSpeed => self.solver.friction_switching_speed_m_s = value,
             TEnd => self.solver.t_end_s = value,
             SettleTime => self.solver.settle_time_s = value,

@@ -12,6 +12,8 @@ use toml::{Table, Value};
 /// Defaults of the `[solver]` and `[draft_gear]` tables.
 pub mod defaults {
     pub const STEP_S: f64 = 1e-5;
+    pub const METHOD: crate::kernel::Method = crate::kernel::Method::Rk4;
+    pub const TOLERANCE_M: f64 = crate::kernel::adaptive::DEFAULT_TOLERANCE_M;
     pub const FRICTION_SWITCHING_SPEED_M_S: f64 = 1e-3;
     pub const GEAR_SWITCHING_SPEED_M_S: f64 = 1e-3;
     pub const T_END_S: f64 = 2.0;
@@ -206,8 +208,10 @@ fn read_ladings(t: &Reader) -> Result<(Vec<Lading>, Vec<super::ElementInput>), I
 
 fn read_solver(t: &Reader) -> Result<Solver, InputError> {
     use defaults::*;
-    const KNOWN: [&str; 7] = [
+    const KNOWN: [&str; 9] = [
+        "method",
         "step_s",
+        "tolerance_m",
         "friction_switching_speed_m_s",
         "t_end_s",
         "settle_time_s",
@@ -215,8 +219,15 @@ fn read_solver(t: &Reader) -> Result<Solver, InputError> {
         "gravity_m_s2",
         "output_interval_s",
     ];
+    let method = match t.string("method")? {
+        None => METHOD,
+        Some(name) => crate::kernel::Method::parse(name)
+            .ok_or_else(|| t.bad("method", &Value::String(name.into()), "must be \"rk4\" or \"adaptive\""))?,
+    };
     let s = Solver {
+        method,
         step_s: t.checked("step_s", Some(STEP_S), positive)?,
+        tolerance_m: t.checked("tolerance_m", Some(TOLERANCE_M), positive)?,
         friction_switching_speed_m_s: t.checked(
             "friction_switching_speed_m_s",
             Some(FRICTION_SWITCHING_SPEED_M_S),

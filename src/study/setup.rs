@@ -73,10 +73,9 @@ pub fn setup(study: &Study, fit: &GearFit) -> Setup {
     };
     let s = &study.solver;
     let control = Control {
-        step_s: s.step_s,
-        max_steps: (s.t_end_s / s.step_s - 1e-9).ceil(),
-        settle_steps: (s.settle_time_s / s.step_s).round().max(1.0),
-        energy_tolerance: s.energy_tolerance,
+        method: s.method,
+        tolerance_m: s.tolerance_m,
+        ..Control::rk4(s.step_s, s.t_end_s, s.settle_time_s, s.energy_tolerance)
     };
     let mut y0 = vec![0.0; topology.state_len()];
     y0[topology.v(0)] = study.striking_car.speed_m_s;

@@ -123,7 +123,7 @@ impl System {
 }
 
 pub fn control(step_s: f64, t_end_s: f64) -> Control<f64> {
-    Control { step_s, max_steps: (t_end_s / step_s - 1e-9).ceil(), settle_steps: 1000.0, energy_tolerance: 1e-3 }
+    Control { settle_steps: 1000.0, ..Control::rk4(step_s, t_end_s, 0.0, 1e-3) }
 }
 
 /// A temporary folder holding `study.toml` and `data/mt2_draft_gear.csv`, where the study's

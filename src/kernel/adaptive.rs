@@ -1,0 +1,213 @@
+//! The adaptive step loop: every lane with its own step size and its own time, advanced by the
+//! Rosenbrock 2(3) pair of [`super::rosenbrock`] under a local error test, until all have ended.
+//!
+//! Each pass, on every running lane's accepted state `y_n` at its time `t_n`:
+//! 1. *breaking*, as in [`super::case`];
+//! 2. *stopping rule*, as in [`super::case`] with times for step counts: settled (ok) once the
+//!    rest criterion holds at `y_n` and has held at the start of every accepted step over the
+//!    last `settle_time_s`; not settled at `t_end_s`; unstable on a non-finite state, or when
+//!    the step collapses below [`MIN_STEP_S`] (the error test cannot be met: the case says so);
+//! 3. a trial step of the lane's `h` (no further than `t_end`). Its error estimate, scaled by
+//!    `tolerance_m` for positions and `tolerance_m / VELOCITY_TIME_S` for velocities, is taken in
+//!    the max norm; the step is accepted where it is <= 1 (and the proposal finite). A rejected
+//!    lane keeps its state and retries with a smaller `h`; an ended lane is masked. The new `h`
+//!    is `h · clamp(0.9 err^(−1/3), 0.2, 5)` (no growth after a rejection), at most `max_step_s`.
+//!
+//! The maxima are not missed between accepted steps: every slip and the gear travel are linear
+//! in the state, so over a step they follow the quadratic dense output exactly, whose extreme
+//! in the step is found in closed form; where the travel peaks inside a step, the forces and
+//! accelerations are evaluated there too (the coupler force peaks at the turning point).
+//!
+//! Written once over [`Lane`]: per-lane `h`, `t` and accept masks, no lane-dependent control
+//! flow, so the lanes give the scalar path's bits. No `pow`: the cube root of the controller is
+//! eight Newton steps from the same start in every lane. Nothing in the loop allocates.
+
+use super::case::{
+    all_finite, break_elements, close_energy, code, observe_extremes, rest_test, Control, Observer, Track,
+};
+use super::rosenbrock::{dense_coefficients, first_stage, trial_step, RosenbrockWorkspace};
+use crate::model::system::{derivatives, Params, Topology, FIRST_LADING, STRIKING_CAR, STRUCK_CAR};
+use crate::model::Lane;
+
+/// Default `solver.tolerance_m` (m).
+pub const DEFAULT_TOLERANCE_M: f64 = 1e-5;
+/// First trial step of every case (s).
+pub const INITIAL_STEP_S: f64 = 1e-5;
+/// Largest step (s), unless a quarter of the settle time is smaller.
+pub const MAX_STEP_S: f64 = 2.5e-3;
+/// A step that has to fall below this (s) to meet the error test makes the case unstable.
+pub const MIN_STEP_S: f64 = 1e-10;
+/// Velocities are held to `tolerance_m / VELOCITY_TIME_S` (s): the velocity error that would
+/// move a body by `tolerance_m` in one second, about the length of a case. Measured on the paper
+/// cases (README): the slip error follows the velocity tolerance, not the position tolerance;
+/// with 1e-2 s a case could chatter at rest and end `not_settled`.
+pub const VELOCITY_TIME_S: f64 = 1.0;
+
+/// The largest step for a settle time (s): a quarter of it, at most [`MAX_STEP_S`], so that the
+/// rest criterion is seen at four step starts at least.
+pub fn max_step_s(settle_time_s: f64) -> f64 {
+    if settle_time_s > 0.0 {
+        MAX_STEP_S.min(0.25 * settle_time_s)
+    } else {
+        MAX_STEP_S
+    }
+}
+
+/// `r^(1/3)` for `r` in `[0.005, 100]`: Newton's iteration `q ← (2q + r/q²)/3` from the tangent
+/// `(r + 2)/3` above the root (decreasing to it), eight steps.
+#[inline(always)]
+fn cube_root<L: Lane>(r: L) -> L {
+    let (two, third) = (L::splat(2.0), L::splat(1.0 / 3.0));
+    let mut q = (r + two) * third;
+    for _ in 0..8 {
+        q = (two * q + r / (q * q)) * third;
+    }
+    q
+}
+
+/// Step factor for the error ratio `err` (an accepted step has `err <= 1`).
+#[inline(always)]
+fn step_factor<L: Lane>(err: L) -> L {
+    let (lo, hi) = (L::splat(0.2), L::splat(5.0));
+    let r = err.clamp(L::splat((0.9f64 / 5.0).powi(3)), L::splat((0.9f64 / 0.2).powi(3)));
+    (L::splat(0.9) / cube_root(r)).clamp(lo, hi)
+}
+
+/// Runs every lane from `y` until all have ended (see the module doc). `p` as in
+/// [`super::case::run`].
+#[inline(always)]
+pub fn run<L: Lane, O: Observer<L>>(
+    topo: &Topology,
+    p: &mut Params<L>,
+    ctl: &Control<L>,
+    y: &mut [L],
+    ws: &mut RosenbrockWorkspace<L>,
+    track: &mut Track<L>,
+    observer: &mut O,
+) {
+    let zero = L::splat(0.0);
+    let one = L::splat(1.0);
+    let running_code = L::splat(code::RUNNING + 0.5);
+    let any_breakable = topo.elements.iter().any(|s| s.kind.can_break());
+    let inv_tol_x = one / ctl.tolerance_m;
+    let inv_tol_v = L::splat(VELOCITY_TIME_S) / ctl.tolerance_m;
+    let min_step = L::splat(MIN_STEP_S);
+    let mut h = L::splat(INITIAL_STEP_S).min(ctl.max_step_s);
+    let mut pass = 0usize;
+    loop {
+        let running = track.status.le(running_code);
+        if !L::any(running) {
+            break;
+        }
+        if any_breakable {
+            break_elements(topo, p, y, running, track);
+        }
+        let c = first_stage(topo, p, y, ws);
+        observe_extremes(topo, y, &ws.f0, &ws.element_force_n, &c, running, track);
+
+        let finite = all_finite(y);
+        let at_rest = rest_test(topo, p, y, &c, &ws.element_elastic_n, &mut ws.body_scratch);
+        let settled = L::and(at_rest, ctl.settle_time_s.le(track.rest_time_s));
+        let out_of_time = ctl.t_end_s.le(track.time_s);
+        let mut status = track.status;
+        status = L::select(out_of_time, L::splat(code::NOT_SETTLED), status);
+        status = L::select(settled, L::splat(code::OK), status);
+        status = L::select(finite, status, L::splat(code::UNSTABLE));
+        track.status = L::select(running, status, track.status);
+        let active = track.status.le(running_code);
+
+        observer.on_step(pass, y, &ws.f0, &c, &ws.element_force_n);
+        if !L::any(active) {
+            break;
+        }
+        let h_try = h.min(ctl.t_end_s - track.time_s);
+        trial_step(topo, p, h_try, y, ws);
+        let mut err = zero;
+        for b in 0..topo.n_bodies() {
+            err = err.max(ws.k3[topo.x(b)].abs() * inv_tol_x);
+            err = err.max(ws.k3[topo.v(b)].abs() * inv_tol_v);
+        }
+        let proposal_finite = L::and(all_finite(&ws.y_new), all_finite(&ws.k3));
+        let accept = L::and(active, L::and(proposal_finite, err.le(one)));
+
+        observe_step(topo, p, y, h_try, ws, accept, track);
+        for (yi, &yn) in y.iter_mut().zip(&ws.y_new) {
+            *yi = L::select(accept, yn, *yi);
+        }
+        track.time_s = L::select(accept, track.time_s + h_try, track.time_s);
+        let rest_time = L::select(at_rest, track.rest_time_s + h_try, zero);
+        track.rest_time_s = L::select(accept, rest_time, track.rest_time_s);
+        track.steps = L::select(accept, track.steps + one, track.steps);
+        let rejected = L::and(active, L::not(accept));
+        track.rejected = L::select(rejected, track.rejected + one, track.rejected);
+
+        let mut factor = step_factor(err);
+        factor = L::select(accept, factor, factor.min(one));
+        factor = L::select(proposal_finite, factor, L::splat(0.2));
+        h = L::select(active, (h_try * factor).min(ctl.max_step_s), h);
+        let collapsed = L::and(active, L::not(min_step.le(h)));
+        track.status = L::select(collapsed, L::splat(code::UNSTABLE), track.status);
+        pass += 1;
+    }
+    close_energy(topo, p, ctl, y, track);
+}
+
+/// The extreme over `s ∈ [0, 1]` of `v + a s + b s²` at its vertex, or at an end of the step
+/// where the vertex lies outside (the ends themselves are seen at the steps' starts).
+#[inline(always)]
+fn vertex<L: Lane>(v: L, a: L, b: L) -> (L, L) {
+    let s = (-a / (L::splat(2.0) * b)).clamp(L::splat(0.0), L::splat(1.0));
+    (v + s * (a + b * s), s)
+}
+
+/// Updates the extremes inside an accepted step from its dense output (module doc).
+#[inline(always)]
+fn observe_step<L: Lane>(
+    topo: &Topology,
+    p: &Params<L>,
+    y: &[L],
+    h_s: L,
+    ws: &mut RosenbrockWorkspace<L>,
+    accept: L::Mask,
+    track: &mut Track<L>,
+) {
+    let keep_max = |m: L, v: L| L::select(accept, m.max(v), m);
+    let rel = |i: usize, j: usize| {
+        let (ai, bi) = dense_coefficients(h_s, ws, topo.x(i));
+        let (aj, bj) = dense_coefficients(h_s, ws, topo.x(j));
+        vertex(y[topo.x(i)] - y[topo.x(j)], ai - aj, bi - bj).0
+    };
+    for (j, &s) in topo.support.iter().enumerate() {
+        let r = rel(FIRST_LADING + j, STRUCK_CAR);
+        track.max_slip_lading_m[j] = keep_max(track.max_slip_lading_m[j], r.abs());
+        track.max_towards_impact_m[j] = keep_max(track.max_towards_impact_m[j], -r);
+        track.max_away_from_impact_m[j] = keep_max(track.max_away_from_impact_m[j], r);
+        let on_support = rel(FIRST_LADING + j, s);
+        track.max_slip_on_support_m[j] = keep_max(track.max_slip_on_support_m[j], on_support.abs());
+    }
+    let (a0, b0) = dense_coefficients(h_s, ws, topo.x(STRIKING_CAR));
+    let (a1, b1) = dense_coefficients(h_s, ws, topo.x(STRUCK_CAR));
+    let half = L::splat(0.5);
+    let x01 = y[topo.x(STRIKING_CAR)] - y[topo.x(STRUCK_CAR)];
+    let (travel2, s_peak) = vertex(x01, a0 - a1, b0 - b1);
+    track.max_gear_travel_m = keep_max(track.max_gear_travel_m, travel2 * half);
+    // Forces and accelerations where the travel peaks inside the step.
+    let zero = L::splat(0.0);
+    let interior = L::and(accept, L::and(s_peak.gt(zero), L::splat(1.0).gt(s_peak)));
+    if !L::any(interior) {
+        return;
+    }
+    for i in 0..y.len() {
+        let (a, b) = dense_coefficients(h_s, ws, i);
+        ws.rhs[i] = y[i] + s_peak * (a + b * s_peak);
+    }
+    let c = derivatives(topo, p, &ws.rhs, &mut ws.f1, &mut ws.scratch_force_n, &mut ws.scratch_elastic_n);
+    let keep = |m: L, v: L| L::select(interior, m.max(v), m);
+    track.peak_coupler_force_n = keep(track.peak_coupler_force_n, c.force_n.abs());
+    for b in 0..topo.n_bodies() {
+        track.peak_accel_m_s2[b] = keep(track.peak_accel_m_s2[b], ws.f1[topo.v(b)].abs());
+    }
+    for (e, f) in ws.scratch_force_n.iter().enumerate() {
+        track.peak_element_force_n[e] = keep(track.peak_element_force_n[e], f.abs());
+    }
+}
