@@ -37,6 +37,8 @@ pub const INITIAL_STEP_S: f64 = 1e-5;
 pub const MAX_STEP_S: f64 = 2.5e-3;
 /// A step that has to fall below this (s) to meet the error test makes the case unstable.
 pub const MIN_STEP_S: f64 = 1e-10;
+/// A trial step may carry a lashing this fraction past its breaking load, no further.
+pub const BREAK_OVERSHOOT: f64 = 1e-5;
 /// Velocities are held to `tolerance_m / VELOCITY_TIME_S` (s): the velocity error that would
 /// move a body by `tolerance_m` in one second, about the length of a case. Measured on the paper
 /// cases (README): the slip error follows the velocity tolerance, not the position tolerance;
@@ -128,7 +130,12 @@ pub fn run<L: Lane, O: Observer<L>>(
             err = err.max(ws.k3[topo.v(b)].abs() * inv_tol_v);
         }
         let proposal_finite = L::and(all_finite(&ws.y_new), all_finite(&ws.k3));
-        let accept = L::and(active, L::and(proposal_finite, err.le(one)));
+        let mut accept = L::and(active, L::and(proposal_finite, err.le(one)));
+        let mut overshoot = one.gt(one);
+        if any_breakable {
+            overshoot = L::and(active, break_overshoot(topo, p, ws));
+            accept = L::and(accept, L::not(overshoot));
+        }
 
         observe_step(topo, p, y, h_try, ws, accept, track);
         for (yi, &yn) in y.iter_mut().zip(&ws.y_new) {
@@ -144,12 +151,35 @@ pub fn run<L: Lane, O: Observer<L>>(
         let mut factor = step_factor(err);
         factor = L::select(accept, factor, factor.min(one));
         factor = L::select(proposal_finite, factor, L::splat(0.2));
+        factor = L::select(overshoot, factor.min(L::splat(0.5)), factor);
         h = L::select(active, (h_try * factor).min(ctl.max_step_s), h);
         let collapsed = L::and(active, L::not(min_step.le(h)));
         track.status = L::select(collapsed, L::splat(code::UNSTABLE), track.status);
         pass += 1;
     }
     close_energy(topo, p, ctl, y, track);
+}
+
+/// Lanes whose trial step carries an intact breakable element past `(1 + BREAK_OVERSHOOT)` times
+/// its breaking load. There the step is rejected and at least halved until
+/// the load is crossed within that margin, so the break happens at a step start close to the
+/// breaking load, as with RK4's short steps, instead of late.
+#[inline(always)]
+fn break_overshoot<L: Lane>(topo: &Topology, p: &Params<L>, ws: &RosenbrockWorkspace<L>) -> L::Mask {
+    let one = L::splat(1.0);
+    let inv_margin = L::splat(1.0 / (1.0 + BREAK_OVERSHOOT));
+    let mut over = one.gt(one);
+    for (e, slot) in topo.elements.iter().enumerate() {
+        if !slot.kind.can_break() {
+            continue;
+        }
+        let (a, b) = (slot.anchor, slot.body);
+        let dx = ws.y_new[topo.x(a)] - ws.y_new[topo.x(b)];
+        let dv = ws.y_new[topo.v(a)] - ws.y_new[topo.v(b)];
+        let f = slot.kind.eval(&p.elements[e], dx, dv).force_n;
+        over = L::or(over, slot.kind.breaks(&p.elements[e], f.abs() * inv_margin));
+    }
+    over
 }
 
 /// The extreme over `s ∈ [0, 1]` of `v + a s + b s²` at its vertex, or at an end of the step
@@ -197,9 +227,9 @@ fn observe_step<L: Lane>(
     if !L::any(interior) {
         return;
     }
-    for i in 0..y.len() {
+    for (i, &yi) in y.iter().enumerate() {
         let (a, b) = dense_coefficients(h_s, ws, i);
-        ws.rhs[i] = y[i] + s_peak * (a + b * s_peak);
+        ws.rhs[i] = yi + s_peak * (a + b * s_peak);
     }
     let c = derivatives(topo, p, &ws.rhs, &mut ws.f1, &mut ws.scratch_force_n, &mut ws.scratch_elastic_n);
     let keep = |m: L, v: L| L::select(interior, m.max(v), m);

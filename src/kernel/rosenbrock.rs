@@ -16,6 +16,8 @@
 //! Laplacians), factored once per step ([`super::ldl`]) and used for all three solves. Every
 //! lane has its own `h`. Nothing here allocates.
 
+#![allow(clippy::needless_range_loop)] // the stage loops index several buffers in step
+
 use super::ldl::{factor, solve};
 use crate::model::jacobian::{force_slopes, slope_bodies};
 use crate::model::system::{derivatives, Coupler, Params, Topology};
@@ -134,9 +136,7 @@ fn solve_w<L: Lane>(topo: &Topology, p: &Params<L>, hd: L, ws: &mut RosenbrockWo
         k[topo.v(b)] = kv;
         k[topo.x(b)] = ws.rhs[topo.x(b)] + hd * kv;
     }
-    for i in 2 * nb..k.len() {
-        k[i] = ws.rhs[i];
-    }
+    k[2 * nb..].copy_from_slice(&ws.rhs[2 * nb..]);
 }
 
 #[derive(Clone, Copy)]
