@@ -4,7 +4,9 @@
 use crate::{KernelArg, SampleArgs};
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use railimpact::analysis::convergence::{largest_good_step, study_steps, DEFAULT_STEPS_S};
+use railimpact::analysis::convergence::{
+    largest_good_step, study_steps, study_tolerances, DEFAULT_STEPS_S, DEFAULT_TOLERANCES_M,
+};
 use railimpact::analysis::{evaluate_table, mc, paper, sensitivity};
 use railimpact::io::case_file::read_cases;
 use railimpact::io::trace::TraceRecorder;
@@ -326,13 +328,23 @@ pub fn convergence(
         reference.status.as_str(),
         reference.slip_lading_m
     );
-    out!("{:>10}  {:>16}  {:>12}  status", "step_s", "max_slip_err_mm", "steps");
+    out!("RK4:");
+    out!(
+        "{:>10}  {:>16}  {:>14}  {:>12}  {:>10}  status",
+        "step_s",
+        "max_slip_err_mm",
+        "peak_force_err_%",
+        "steps",
+        "run_s"
+    );
     for r in &results {
         out!(
-            "{:>10.2e}  {:>16.6}  {:>12}  {}",
+            "{:>10.2e}  {:>16.6}  {:>14.4}  {:>12}  {:>10.4}  {}",
             r.step_s,
             1e3 * r.max_slip_error_m,
+            100.0 * r.peak_force_relative_error,
             r.outputs.steps,
+            r.run_time_s,
             r.outputs.status.as_str()
         );
     }
@@ -344,12 +356,59 @@ pub fn convergence(
             out!("no step tried keeps every slip within {tolerance_mm} mm of the reference")
         }
     }
+    let adaptive = study_tolerances(&study, &fit, &reference, &DEFAULT_TOLERANCES_M);
+    out!("adaptive (solver.method = \"adaptive\"):");
+    out!(
+        "{:>11}  {:>16}  {:>14}  {:>12}  {:>10}  status",
+        "tolerance_m",
+        "max_slip_err_mm",
+        "peak_force_err_%",
+        "steps",
+        "run_s"
+    );
+    for r in &adaptive {
+        out!(
+            "{:>11.1e}  {:>16.6}  {:>14.4}  {:>12}  {:>10.4}  {}",
+            r.tolerance_m,
+            1e3 * r.max_slip_error_m,
+            100.0 * r.peak_force_relative_error,
+            r.outputs.steps,
+            r.run_time_s,
+            r.outputs.status.as_str()
+        );
+    }
     if let Some(file) = out {
+        let nan = |n: usize| vec![f64::NAN; n];
+        let (nr, na) = (results.len(), adaptive.len());
+        let cat = |a: Vec<f64>, b: Vec<f64>| Column::F64(a.into_iter().chain(b).collect());
         let mut t = Table::default();
-        t.push("step_s", Column::F64(results.iter().map(|r| r.step_s).collect()));
-        t.push("max_slip_error_m", Column::F64(results.iter().map(|r| r.max_slip_error_m).collect()));
-        t.push("steps", Column::U64(results.iter().map(|r| r.outputs.steps).collect()));
-        t.push("status", Column::Str(results.iter().map(|r| r.outputs.status.as_str().to_string()).collect()));
+        let methods = std::iter::repeat_n("rk4", nr).chain(std::iter::repeat_n("adaptive", na));
+        t.push("method", Column::Str(methods.map(String::from).collect()));
+        t.push("step_s", cat(results.iter().map(|r| r.step_s).collect(), nan(na)));
+        t.push("tolerance_m", cat(nan(nr), adaptive.iter().map(|r| r.tolerance_m).collect()));
+        let slip = |r: Vec<f64>, a: Vec<f64>| cat(r, a);
+        t.push(
+            "max_slip_error_m",
+            slip(
+                results.iter().map(|r| r.max_slip_error_m).collect(),
+                adaptive.iter().map(|r| r.max_slip_error_m).collect(),
+            ),
+        );
+        t.push(
+            "peak_force_relative_error",
+            cat(
+                results.iter().map(|r| r.peak_force_relative_error).collect(),
+                adaptive.iter().map(|r| r.peak_force_relative_error).collect(),
+            ),
+        );
+        let steps = results.iter().map(|r| r.outputs.steps).chain(adaptive.iter().map(|r| r.outputs.steps));
+        t.push("steps", Column::U64(steps.collect()));
+        let status = results.iter().map(|r| &r.outputs).chain(adaptive.iter().map(|r| &r.outputs));
+        t.push("status", Column::Str(status.map(|o| o.status.as_str().to_string()).collect()));
+        t.push(
+            "run_time_s",
+            cat(results.iter().map(|r| r.run_time_s).collect(), adaptive.iter().map(|r| r.run_time_s).collect()),
+        );
         write_table(file, &t)?;
     }
     Ok(())

@@ -1,9 +1,11 @@
 //! Step-size study: how the slips of a case change with the RK4 step `h`, measured against a fine
-//! reference run, and the largest `h` that keeps every slip within a tolerance of it.
+//! reference run, and the largest `h` that keeps every slip within a tolerance of it; and the same
+//! for the adaptive method's `solver.tolerance_m`, with run times.
 
 use crate::fit::GearFit;
-use crate::kernel::{simulate, CaseOutputs, Status};
+use crate::kernel::{simulate, CaseOutputs, Method, Status};
 use crate::study::{setup, Study};
+use std::time::Instant;
 
 /// One step size's result.
 #[derive(Debug, Clone)]
@@ -12,6 +14,10 @@ pub struct StepResult {
     pub outputs: CaseOutputs,
     /// Largest |slip − reference slip| over every `slip_lading_*` and `slip_on_support_*` (m).
     pub max_slip_error_m: f64,
+    /// |peak coupler force / reference − 1|.
+    pub peak_force_relative_error: f64,
+    /// Wall time of the run (s), one core.
+    pub run_time_s: f64,
 }
 
 /// Default step sizes tried, coarse to fine (s).
@@ -26,25 +32,80 @@ pub fn study_steps(
 ) -> (CaseOutputs, Vec<StepResult>) {
     let at = |h: f64| {
         let mut s = study.clone();
+        s.solver.method = Method::Rk4;
         s.solver.step_s = h;
-        simulate(&setup(&s, fit))
+        let case = setup(&s, fit);
+        let started = Instant::now();
+        let outputs = simulate(&case);
+        (outputs, started.elapsed().as_secs_f64())
     };
-    let reference = at(reference_step_s);
-    let slips = |o: &CaseOutputs| -> Vec<f64> { o.slip_lading_m.iter().chain(&o.slip_on_support_m).copied().collect() };
-    let ref_slips = slips(&reference);
+    let reference = at(reference_step_s).0;
     let results = steps_s
         .iter()
         .map(|&h| {
-            let outputs = at(h);
-            let max_slip_error_m = slips(&outputs)
-                .iter()
-                .zip(&ref_slips)
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, |m: f64, e| if e.is_nan() { f64::INFINITY } else { m.max(e) });
-            StepResult { step_s: h, outputs, max_slip_error_m }
+            let (outputs, run_time_s) = at(h);
+            let max_slip_error_m = max_slip_error_m(&outputs, &reference);
+            let peak_force_relative_error = (outputs.peak_coupler_force_n / reference.peak_coupler_force_n - 1.0).abs();
+            StepResult { step_s: h, outputs, max_slip_error_m, peak_force_relative_error, run_time_s }
         })
         .collect();
     (reference, results)
+}
+
+/// Largest |slip − reference slip| over every `slip_lading_*` and `slip_on_support_*` (m);
+/// infinite when a slip is NaN.
+fn max_slip_error_m(o: &CaseOutputs, reference: &CaseOutputs) -> f64 {
+    let slips = |o: &CaseOutputs| -> Vec<f64> { o.slip_lading_m.iter().chain(&o.slip_on_support_m).copied().collect() };
+    slips(o).iter().zip(&slips(reference)).map(|(a, b)| (a - b).abs()).fold(0.0, |m: f64, e| {
+        if e.is_nan() {
+            f64::INFINITY
+        } else {
+            m.max(e)
+        }
+    })
+}
+
+/// One tolerance's result with the adaptive method.
+#[derive(Debug, Clone)]
+pub struct ToleranceResult {
+    pub tolerance_m: f64,
+    pub outputs: CaseOutputs,
+    pub max_slip_error_m: f64,
+    /// |peak coupler force / reference − 1|.
+    pub peak_force_relative_error: f64,
+    /// Wall time of the run (s), one core.
+    pub run_time_s: f64,
+}
+
+/// Default tolerances tried with the adaptive method, coarse to fine (m).
+pub const DEFAULT_TOLERANCES_M: [f64; 6] = [1e-3, 1e-4, 3e-5, 1e-5, 1e-6, 1e-7];
+
+/// Runs `study` with the adaptive method at each of `tolerances_m`, against `reference`.
+pub fn study_tolerances(
+    study: &Study,
+    fit: &GearFit,
+    reference: &CaseOutputs,
+    tolerances_m: &[f64],
+) -> Vec<ToleranceResult> {
+    tolerances_m
+        .iter()
+        .map(|&tol| {
+            let mut s = study.clone();
+            s.solver.method = Method::Adaptive;
+            s.solver.tolerance_m = tol;
+            let case = setup(&s, fit);
+            let started = Instant::now();
+            let outputs = simulate(&case);
+            let run_time_s = started.elapsed().as_secs_f64();
+            ToleranceResult {
+                tolerance_m: tol,
+                max_slip_error_m: max_slip_error_m(&outputs, reference),
+                peak_force_relative_error: (outputs.peak_coupler_force_n / reference.peak_coupler_force_n - 1.0).abs(),
+                outputs,
+                run_time_s,
+            }
+        })
+        .collect()
 }
 
 /// The largest step whose slips are all within `tolerance_m` of the reference, with status ok,

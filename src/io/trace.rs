@@ -8,10 +8,17 @@ use crate::kernel::outputs::body_column_name;
 use crate::kernel::Observer;
 use crate::model::system::{Coupler, Topology};
 
-/// Collects every `every`-th step (and always the last one seen).
+/// Collects every `every`-th step (and always the last one seen); with the adaptive method, which
+/// tells the time, the first step start at or after each multiple of the output interval.
 pub struct TraceRecorder {
     every: usize,
     step_s: f64,
+    output_interval_s: f64,
+    /// The time told by the adaptive method, and the next time to record at.
+    time_s: Option<f64>,
+    next_record_s: f64,
+    /// Whether the latest row seen was recorded.
+    recorded: bool,
     n_bodies: usize,
     /// Names of the element force columns.
     element_columns: Vec<String>,
@@ -43,11 +50,20 @@ impl TraceRecorder {
             element_columns,
             every,
             step_s,
+            output_interval_s,
+            time_s: None,
+            next_record_s: 0.0,
+            recorded: false,
             n_bodies: topo.n_bodies(),
             columns: (0..n_cols).map(|_| Vec::with_capacity(rows)).collect(),
             last_step: None,
             row: Vec::with_capacity(n_cols),
         }
+    }
+
+    /// Time of the last recorded row (−∞ before the first).
+    fn row_time_of_last(&self) -> f64 {
+        self.columns[0].last().copied().unwrap_or(f64::NEG_INFINITY)
     }
 
     fn push_row(&mut self) {
@@ -58,7 +74,7 @@ impl TraceRecorder {
 
     /// The recorded history as a table.
     pub fn into_table(mut self) -> Table {
-        if self.last_step.is_some_and(|step| !step.is_multiple_of(self.every)) {
+        if self.last_step.is_some() && !self.recorded && self.row[0] > self.row_time_of_last() {
             self.push_row();
         }
         let nb = self.n_bodies;
@@ -82,16 +98,29 @@ impl Observer<f64> for TraceRecorder {
         let nb = self.n_bodies;
         let r = &mut self.row;
         r.clear();
-        r.push(step as f64 * self.step_s);
+        r.push(self.time_s.unwrap_or(step as f64 * self.step_s));
         r.extend_from_slice(&y[..nb]);
         r.extend_from_slice(&y[nb..2 * nb]);
         r.extend_from_slice(&dydt[nb..2 * nb]);
         r.push(c.travel_m);
         r.push(c.force_n);
         r.extend_from_slice(element_force_n);
-        if step.is_multiple_of(self.every) {
+        self.recorded = match self.time_s {
+            None => step.is_multiple_of(self.every),
+            Some(t) => t >= self.next_record_s,
+        };
+        if self.recorded {
             self.push_row();
+            if let Some(t) = self.time_s {
+                while self.next_record_s <= t {
+                    self.next_record_s += self.output_interval_s;
+                }
+            }
         }
         self.last_step = Some(step);
+    }
+
+    fn at_time(&mut self, time_s: f64) {
+        self.time_s = Some(time_s);
     }
 }

@@ -22,9 +22,8 @@
 //! flow, so the lanes give the scalar path's bits. No `pow`: the cube root of the controller is
 //! eight Newton steps from the same start in every lane. Nothing in the loop allocates.
 
-use super::case::{
-    all_finite, break_elements, close_energy, code, observe_extremes, rest_test, Control, Observer, Track,
-};
+use super::case::{all_finite, break_elements, close_energy, code, keep_max, observe_extremes, rest_test};
+use super::case::{Control, Observer, Track};
 use super::rosenbrock::{dense_coefficients, first_stage, trial_step, RosenbrockWorkspace};
 use crate::model::system::{derivatives, Params, Topology, FIRST_LADING, STRIKING_CAR, STRUCK_CAR};
 use crate::model::Lane;
@@ -118,6 +117,7 @@ pub fn run<L: Lane, O: Observer<L>>(
         track.status = L::select(running, status, track.status);
         let active = track.status.le(running_code);
 
+        observer.at_time(track.time_s);
         observer.on_step(pass, y, &ws.f0, &c, &ws.element_force_n);
         if !L::any(active) {
             break;
@@ -190,7 +190,23 @@ fn vertex<L: Lane>(v: L, a: L, b: L) -> (L, L) {
     (v + s * (a + b * s), s)
 }
 
-/// Updates the extremes inside an accepted step from its dense output (module doc).
+/// The extreme inside the step of `x_i − x_j` (see [`vertex`]), and where it lies.
+#[inline(always)]
+fn relative_extreme<L: Lane>(
+    topo: &Topology,
+    y: &[L],
+    h_s: L,
+    ws: &RosenbrockWorkspace<L>,
+    i: usize,
+    j: usize,
+) -> (L, L) {
+    let (ai, bi) = dense_coefficients(h_s, ws, topo.x(i));
+    let (aj, bj) = dense_coefficients(h_s, ws, topo.x(j));
+    vertex(y[topo.x(i)] - y[topo.x(j)], ai - aj, bi - bj)
+}
+
+/// Updates the extremes inside an accepted step from its dense output (module doc). Plain
+/// functions, no closures: everything here must inline into the ISA's entry point.
 #[inline(always)]
 fn observe_step<L: Lane>(
     topo: &Topology,
@@ -201,26 +217,16 @@ fn observe_step<L: Lane>(
     accept: L::Mask,
     track: &mut Track<L>,
 ) {
-    let keep_max = |m: L, v: L| L::select(accept, m.max(v), m);
-    let rel = |i: usize, j: usize| {
-        let (ai, bi) = dense_coefficients(h_s, ws, topo.x(i));
-        let (aj, bj) = dense_coefficients(h_s, ws, topo.x(j));
-        vertex(y[topo.x(i)] - y[topo.x(j)], ai - aj, bi - bj).0
-    };
     for (j, &s) in topo.support.iter().enumerate() {
-        let r = rel(FIRST_LADING + j, STRUCK_CAR);
-        track.max_slip_lading_m[j] = keep_max(track.max_slip_lading_m[j], r.abs());
-        track.max_towards_impact_m[j] = keep_max(track.max_towards_impact_m[j], -r);
-        track.max_away_from_impact_m[j] = keep_max(track.max_away_from_impact_m[j], r);
-        let on_support = rel(FIRST_LADING + j, s);
-        track.max_slip_on_support_m[j] = keep_max(track.max_slip_on_support_m[j], on_support.abs());
+        let r = relative_extreme(topo, y, h_s, ws, FIRST_LADING + j, STRUCK_CAR).0;
+        track.max_slip_lading_m[j] = keep_max(accept, track.max_slip_lading_m[j], r.abs());
+        track.max_towards_impact_m[j] = keep_max(accept, track.max_towards_impact_m[j], -r);
+        track.max_away_from_impact_m[j] = keep_max(accept, track.max_away_from_impact_m[j], r);
+        let on_support = relative_extreme(topo, y, h_s, ws, FIRST_LADING + j, s).0;
+        track.max_slip_on_support_m[j] = keep_max(accept, track.max_slip_on_support_m[j], on_support.abs());
     }
-    let (a0, b0) = dense_coefficients(h_s, ws, topo.x(STRIKING_CAR));
-    let (a1, b1) = dense_coefficients(h_s, ws, topo.x(STRUCK_CAR));
-    let half = L::splat(0.5);
-    let x01 = y[topo.x(STRIKING_CAR)] - y[topo.x(STRUCK_CAR)];
-    let (travel2, s_peak) = vertex(x01, a0 - a1, b0 - b1);
-    track.max_gear_travel_m = keep_max(track.max_gear_travel_m, travel2 * half);
+    let (travel2, s_peak) = relative_extreme(topo, y, h_s, ws, STRIKING_CAR, STRUCK_CAR);
+    track.max_gear_travel_m = keep_max(accept, track.max_gear_travel_m, travel2 * L::splat(0.5));
     // Forces and accelerations where the travel peaks inside the step.
     let zero = L::splat(0.0);
     let interior = L::and(accept, L::and(s_peak.gt(zero), L::splat(1.0).gt(s_peak)));
@@ -232,12 +238,11 @@ fn observe_step<L: Lane>(
         ws.rhs[i] = yi + s_peak * (a + b * s_peak);
     }
     let c = derivatives(topo, p, &ws.rhs, &mut ws.f1, &mut ws.scratch_force_n, &mut ws.scratch_elastic_n);
-    let keep = |m: L, v: L| L::select(interior, m.max(v), m);
-    track.peak_coupler_force_n = keep(track.peak_coupler_force_n, c.force_n.abs());
+    track.peak_coupler_force_n = keep_max(interior, track.peak_coupler_force_n, c.force_n.abs());
     for b in 0..topo.n_bodies() {
-        track.peak_accel_m_s2[b] = keep(track.peak_accel_m_s2[b], ws.f1[topo.v(b)].abs());
+        track.peak_accel_m_s2[b] = keep_max(interior, track.peak_accel_m_s2[b], ws.f1[topo.v(b)].abs());
     }
     for (e, f) in ws.scratch_force_n.iter().enumerate() {
-        track.peak_element_force_n[e] = keep(track.peak_element_force_n[e], f.abs());
+        track.peak_element_force_n[e] = keep_max(interior, track.peak_element_force_n[e], f.abs());
     }
 }

@@ -188,6 +188,10 @@ impl<L: Lane> Track<L> {
 /// Looks at each step of a run (for traces); called with the state at the step's start.
 pub trait Observer<L> {
     fn on_step(&mut self, step: usize, y: &[L], dydt: &[L], coupler: &Coupler<L>, element_force_n: &[L]);
+    /// The adaptive method tells the case's time (s) before each `on_step` (whose `step` then
+    /// counts passes, a rejected step's retry seeing the same state again); RK4 does not call it.
+    #[inline(always)]
+    fn at_time(&mut self, _time_s: L) {}
 }
 
 /// An observer that does nothing.
@@ -359,22 +363,28 @@ pub(crate) fn observe_extremes<L: Lane>(
     running: L::Mask,
     track: &mut Track<L>,
 ) {
-    let keep_max = |m: L, v: L| L::select(running, m.max(v), m);
     let xc = y[topo.x(STRUCK_CAR)];
     for (j, &s) in topo.support.iter().enumerate() {
         let rel = y[topo.x(FIRST_LADING + j)] - xc;
-        track.max_slip_lading_m[j] = keep_max(track.max_slip_lading_m[j], rel.abs());
-        track.max_towards_impact_m[j] = keep_max(track.max_towards_impact_m[j], -rel);
-        track.max_away_from_impact_m[j] = keep_max(track.max_away_from_impact_m[j], rel);
+        track.max_slip_lading_m[j] = keep_max(running, track.max_slip_lading_m[j], rel.abs());
+        track.max_towards_impact_m[j] = keep_max(running, track.max_towards_impact_m[j], -rel);
+        track.max_away_from_impact_m[j] = keep_max(running, track.max_away_from_impact_m[j], rel);
         let on_support = y[topo.x(FIRST_LADING + j)] - y[topo.x(s)];
-        track.max_slip_on_support_m[j] = keep_max(track.max_slip_on_support_m[j], on_support.abs());
+        track.max_slip_on_support_m[j] = keep_max(running, track.max_slip_on_support_m[j], on_support.abs());
     }
-    track.max_gear_travel_m = keep_max(track.max_gear_travel_m, c.travel_m);
-    track.peak_coupler_force_n = keep_max(track.peak_coupler_force_n, c.force_n.abs());
+    track.max_gear_travel_m = keep_max(running, track.max_gear_travel_m, c.travel_m);
+    track.peak_coupler_force_n = keep_max(running, track.peak_coupler_force_n, c.force_n.abs());
     for b in 0..topo.n_bodies() {
-        track.peak_accel_m_s2[b] = keep_max(track.peak_accel_m_s2[b], dydt[topo.v(b)].abs());
+        track.peak_accel_m_s2[b] = keep_max(running, track.peak_accel_m_s2[b], dydt[topo.v(b)].abs());
     }
     for (e, f) in element_force_n.iter().enumerate() {
-        track.peak_element_force_n[e] = keep_max(track.peak_element_force_n[e], f.abs());
+        track.peak_element_force_n[e] = keep_max(running, track.peak_element_force_n[e], f.abs());
     }
+}
+
+/// `max(m, v)` in the lanes of `mask`, `m` elsewhere (a function, not a closure, so that it
+/// always inlines into the ISA's entry point).
+#[inline(always)]
+pub(crate) fn keep_max<L: Lane>(mask: L::Mask, m: L, v: L) -> L {
+    L::select(mask, m.max(v), m)
 }

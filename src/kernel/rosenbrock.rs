@@ -185,6 +185,6 @@ pub fn trial_step<L: Lane>(topo: &Topology, p: &Params<L>, h_s: L, y: &[L], ws: 
 /// `y_i(t + s h) = y_i + a s + b s²`.
 #[inline(always)]
 pub fn dense_coefficients<L: Lane>(h_s: L, ws: &RosenbrockWorkspace<L>, i: usize) -> (L, L) {
-    let c = h_s / L::splat(1.0 - 2.0 * D);
+    let c = h_s * L::splat(1.0 / (1.0 - 2.0 * D));
     (c * (ws.k1[i] - L::splat(2.0 * D) * ws.k2[i]), c * (ws.k2[i] - ws.k1[i]))
 }

@@ -12,7 +12,7 @@ use toml::{Table, Value};
 /// Defaults of the `[solver]` and `[draft_gear]` tables.
 pub mod defaults {
     pub const STEP_S: f64 = 1e-5;
-    pub const METHOD: crate::kernel::Method = crate::kernel::Method::Rk4;
+    pub const METHOD: crate::kernel::Method = crate::kernel::Method::Adaptive;
     pub const TOLERANCE_M: f64 = crate::kernel::adaptive::DEFAULT_TOLERANCE_M;
     pub const FRICTION_SWITCHING_SPEED_M_S: f64 = 1e-3;
     pub const GEAR_SWITCHING_SPEED_M_S: f64 = 1e-3;
