@@ -210,3 +210,23 @@ fn adaptive_lanes_threads_and_groupings_give_the_scalar_bits() {
     let (_, o) = (0, simulate_with(&t.setup(&s, &fit, 5), &mut railimpact::kernel::NoObserver).0);
     assert_bit_identical(&s, &scalar[5..6], &[o], "alone");
 }
+
+#[test]
+fn adaptive_lanes_give_the_scalar_bits_with_breaking_lashings() {
+    // Direct lashings that break at some speeds and not at others: the break location (rejected
+    // trial steps near the breaking load) is lane-masked like everything else.
+    let (s, fit) = load("studies/securement_direct.toml", &[], &["solver.method=\"adaptive\"", "solver.t_end_s=3.0"]);
+    let n = 21;
+    let names = vec!["striking_car.speed_kmh".to_string(), "lading.coil.mu".to_string()];
+    let cols = vec![
+        (0..n).map(|i| 4.0 + 5.0 * ((i * 7) % n) as f64 / n as f64).collect(),
+        (0..n).map(|i| 0.12 + 0.12 * ((i * 5) % n) as f64 / n as f64).collect(),
+    ];
+    let t = CaseTable::new(&s, names, cols, "direct").expect("valid");
+    let eval = |opts: &BatchOptions| evaluate(t.len(), |i| t.setup(&s, &fit, i), |i| t.columns[0][i], opts, |_| {});
+    let scalar = eval(&BatchOptions { kernel: Kernel::Scalar, ..Default::default() });
+    let broke = scalar.iter().filter(|o| o.element_broken.iter().any(|&b| b)).count();
+    assert!(broke > 0 && broke < n, "{broke} of {n} cases broke a lashing");
+    let lanes = eval(&BatchOptions::default());
+    assert_bit_identical(&s, &scalar, &lanes, "scalar vs lanes, breaking lashings");
+}
