@@ -226,6 +226,9 @@ pub fn simulate(path: &Path, set: &[String], trace: Option<&Path>, json: bool) -
     if outputs.loop_speed_extrapolated {
         out!("note: the impact speed lies outside the tested loops; the nearest tested loop was used (extrapolated)");
     }
+    if outputs.step_collapsed {
+        out!("note: the adaptive step fell below its floor of 1e-10 s: the error test could not be met (status unstable)");
+    }
     if outputs.gear_solid {
         out!("note: a draft gear closed past its solid travel; the solid stiffness carried the rest (gear_solid)");
     }

@@ -230,3 +230,13 @@ fn adaptive_lanes_give_the_scalar_bits_with_breaking_lashings() {
     let lanes = eval(&BatchOptions::default());
     assert_bit_identical(&s, &scalar, &lanes, "scalar vs lanes, breaking lashings");
 }
+
+#[test]
+fn a_collapsing_step_makes_the_case_unstable_and_says_so() {
+    // A tolerance no step can meet: the step shrinks to its floor and the case is unstable.
+    let o = run("studies/paper_case1.toml", &[], &["solver.method=\"adaptive\"", "solver.tolerance_m=1e-30"]);
+    assert_eq!(o.status.as_str(), "unstable");
+    assert!(o.step_collapsed);
+    let ok = run("studies/paper_case1.toml", &[], &["solver.method=\"adaptive\""]);
+    assert!(!ok.step_collapsed && ok.status.as_str() == "ok");
+}

@@ -155,6 +155,7 @@ pub fn run<L: Lane, O: Observer<L>>(
         h = L::select(active, (h_try * factor).min(ctl.max_step_s), h);
         let collapsed = L::and(active, L::not(min_step.le(h)));
         track.status = L::select(collapsed, L::splat(code::UNSTABLE), track.status);
+        track.collapsed = L::select(collapsed, one, track.collapsed);
         pass += 1;
     }
     close_energy(topo, p, ctl, y, track);

@@ -267,7 +267,7 @@ fn unpack_vec<L: GroupLane>(v: &[L]) -> Vec<Vec<f64>> {
 /// A group's track, one scalar track per lane.
 fn unpack_track<L: GroupLane>(t: &Track<L>) -> Vec<Track<f64>> {
     let one = |w: L| w.to_array();
-    let (time, rest_time, rejected) = (one(t.time_s), one(t.rest_time_s), one(t.rejected));
+    let (time, rest_time, rejected, collapsed) = (one(t.time_s), one(t.rest_time_s), one(t.rejected), one(t.collapsed));
     let (status, steps, rest, travel, force, e0, res, brk) = (
         one(t.status),
         one(t.steps),
@@ -307,6 +307,7 @@ fn unpack_track<L: GroupLane>(t: &Track<L>) -> Vec<Track<f64>> {
             time_s: time[l],
             rest_time_s: rest_time[l],
             rejected: rejected[l],
+            collapsed: collapsed[l],
         })
         .collect()
 }

@@ -156,6 +156,8 @@ pub struct Track<L> {
     pub rest_time_s: L,
     /// Adaptive method: rejected trial steps.
     pub rejected: L,
+    /// Adaptive method: 1 when the step collapsed below its floor (the case is then unstable).
+    pub collapsed: L,
 }
 
 impl<L: Lane> Track<L> {
@@ -181,6 +183,7 @@ impl<L: Lane> Track<L> {
             time_s: z,
             rest_time_s: z,
             rejected: z,
+            collapsed: z,
         }
     }
 }

@@ -71,6 +71,8 @@ pub struct CaseOutputs {
     pub steps: u64,
     /// Steps tried, accepted or rejected (adaptive method; = `steps` for RK4). Not a column.
     pub trial_steps: u64,
+    /// The adaptive step collapsed below its floor: why the case is unstable. Not a column.
+    pub step_collapsed: bool,
     pub slip_towards_impact_m: Vec<f64>,
     pub slip_away_from_impact_m: Vec<f64>,
     pub work_gear_j: f64,
@@ -119,6 +121,7 @@ impl CaseOutputs {
             },
             steps: track.steps as u64,
             trial_steps: (track.steps + track.rejected) as u64,
+            step_collapsed: track.collapsed > 0.5,
             slip_towards_impact_m: track.max_towards_impact_m.clone(),
             slip_away_from_impact_m: track.max_away_from_impact_m.clone(),
             work_gear_j: y[topo.w_gear()],
@@ -149,6 +152,7 @@ impl CaseOutputs {
             end_time_s: 0.0,
             steps: 0,
             trial_steps: 0,
+            step_collapsed: false,
             slip_towards_impact_m: vec![0.0; n],
             slip_away_from_impact_m: vec![0.0; n],
             work_gear_j: 0.0,
