@@ -11,7 +11,10 @@ mod common;
 
 use common::*;
 use railimpact::fit::GearFit;
-use railimpact::kernel::{evaluate, simulate, simulate_with, BatchOptions, CaseOutputs, Kernel, Method, Observer};
+use railimpact::kernel::batch::{run_group, Isa};
+use railimpact::kernel::{
+    evaluate, simulate, simulate_with, BatchOptions, CaseOutputs, Kernel, Method, Observer, Setup,
+};
 use railimpact::model::system::Coupler;
 use railimpact::study::{load_study, setup, topology, CaseTable, Study};
 use std::path::Path;
@@ -207,8 +210,13 @@ fn adaptive_lanes_threads_and_groupings_give_the_scalar_bits() {
         eval(&BatchOptions { sort_by_key: false, chunk_cases: 48, ..BatchOptions::with_threads(Some(2)).unwrap() });
     assert_bit_identical(&s, &scalar, &unsorted, "case order, chunks of 48, 2 threads");
     // A single case on its own is the same as inside a group.
-    let (_, o) = (0, simulate_with(&t.setup(&s, &fit, 5), &mut railimpact::kernel::NoObserver).0);
+    let o = simulate_with(&t.setup(&s, &fit, 5), &mut railimpact::kernel::NoObserver).0;
     assert_bit_identical(&s, &scalar[5..6], &[o], "alone");
+    // Every ISA this machine has gives the same bits (a partial group of 9).
+    let setups: Vec<Setup> = (0..9).map(|i| t.setup(&s, &fit, i)).collect();
+    for isa in [Isa::Portable, Isa::Avx2, Isa::Avx512] {
+        assert_bit_identical(&s, &scalar[..9], &run_group(&setups, isa), isa.as_str());
+    }
 }
 
 #[test]

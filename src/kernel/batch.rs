@@ -3,7 +3,8 @@
 //! In: a number of cases and a function building case `i`'s [`Setup`] (all of one study, so one
 //! topology). Out: one [`CaseOutputs`] per case, in case order. Cases are packed [`LANES`] to a
 //! group, each parameter a lane vector with one case per lane ([`GroupLane`]), and a group is run
-//! by the same generic step loop as the scalar path ([`super::case::run`]). A lane whose case has
+//! by the same generic step loop as the scalar path ([`super::advance`]: RK4 or the adaptive
+//! method, whose lanes each keep their own step size and time). A lane whose case has
 //! ended is masked and stops changing; a group ends when all its lanes have. The last partial group
 //! is padded by repeating its last real case; the padding lanes' results are dropped.
 //!

@@ -1,9 +1,11 @@
-//! The integrator: fixed-step RK4 (seed eq. 4.5) advancing cases to rest.
+//! The integrators: fixed-step RK4 (seed eq. 4.5) and the adaptive Rosenbrock 2(3) method,
+//! advancing cases to rest.
 //!
-//! [`Setup`] is what the loop reads; [`rk4`] is one step; [`case`] is the step loop with its
-//! stopping rule and trackers; [`outputs`] names what comes out; [`batch`] runs many cases in
-//! lockstep on all cores. The kernel imports only the model, never does IO and never allocates
-//! inside its step loop.
+//! [`Setup`] is what the loop reads; [`rk4`] is one RK4 step and [`case`] its step loop with the
+//! stopping rule and trackers; [`rosenbrock`] is one adaptive step and [`adaptive`] its per-lane
+//! step loop (own step size and time per lane); [`advance`] runs the method a case names;
+//! [`outputs`] names what comes out; [`batch`] runs many cases in lockstep on all cores. The
+//! kernel imports only the model, never does IO and never allocates inside its step loops.
 
 pub mod adaptive;
 pub mod batch;
