@@ -248,3 +248,35 @@ fn a_collapsing_step_makes_the_case_unstable_and_says_so() {
     let ok = run("studies/paper_case1.toml", &[], &["solver.method=\"adaptive\""]);
     assert!(!ok.step_collapsed && ok.status.as_str() == "ok");
 }
+
+#[test]
+fn adaptive_monte_carlo_is_bit_identical_across_threads_and_shards() {
+    use railimpact::analysis::mc::{self, McOptions};
+    use railimpact::io::table::to_parquet;
+    // The gondola study, whose default method is the adaptive one.
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/gondola_double_stack_mc.toml");
+    let study = load_study(&path, &[]).expect("study");
+    assert_eq!(study.solver.method, Method::Adaptive);
+    let opts = |threads: usize, shard: Option<(usize, usize)>| McOptions {
+        samples: 45,
+        seed: 7,
+        shard,
+        target_cov: None,
+        level: 0.95,
+        extra_thresholds: vec![],
+        batch: BatchOptions::with_threads(Some(threads)).unwrap(),
+    };
+    let cases = |o: &McOptions| to_parquet(&mc::run(&study, o, &|_| {}).expect("run").cases).unwrap();
+    let one = cases(&opts(1, None));
+    assert!(one == cases(&opts(2, None)), "1 vs 2 threads");
+    let dir = tempfile::tempdir().unwrap();
+    let shards: Vec<std::path::PathBuf> = (1..=3)
+        .map(|k| {
+            let d = dir.path().join(format!("shard{k}"));
+            mc::write_run(&d, &mc::run(&study, &opts(2, Some((k, 3))), &|_| {}).expect("shard")).unwrap();
+            d
+        })
+        .collect();
+    let merged = mc::merge(&shards.iter().map(|p| p.as_path()).collect::<Vec<_>>()).unwrap();
+    assert!(to_parquet(&merged.cases).unwrap() == one, "merged shards differ from one run");
+}
