@@ -13,7 +13,7 @@
 //! was used) and `gear_solid` (a gear closed past its solid travel); and each element's outputs,
 //! `peak_force_<NAME>_n` and `broken_<NAME>`. `status` is kept apart as a [`Status`].
 
-use super::case::{code, Track};
+use super::case::{code, Method, Track};
 use super::Setup;
 use crate::model::element::Output;
 use crate::model::system::{Topology, FIRST_LADING, STRUCK_CAR};
@@ -69,6 +69,10 @@ pub struct CaseOutputs {
     pub initial_energy_j: f64,
     pub end_time_s: f64,
     pub steps: u64,
+    /// Steps tried, accepted or rejected (adaptive method; = `steps` for RK4). Not a column.
+    pub trial_steps: u64,
+    /// The adaptive step collapsed below its floor: why the case is unstable. Not a column.
+    pub step_collapsed: bool,
     pub slip_towards_impact_m: Vec<f64>,
     pub slip_away_from_impact_m: Vec<f64>,
     pub work_gear_j: f64,
@@ -111,8 +115,13 @@ impl CaseOutputs {
             peak_accel_m_s2: track.peak_accel_m_s2.clone(),
             energy_residual_j: track.energy_residual_j,
             initial_energy_j: track.initial_energy_j,
-            end_time_s: track.steps * s.control.step_s,
+            end_time_s: match s.control.method {
+                Method::Rk4 => track.steps * s.control.step_s,
+                Method::Adaptive => track.time_s,
+            },
             steps: track.steps as u64,
+            trial_steps: (track.steps + track.rejected) as u64,
+            step_collapsed: track.collapsed > 0.5,
             slip_towards_impact_m: track.max_towards_impact_m.clone(),
             slip_away_from_impact_m: track.max_away_from_impact_m.clone(),
             work_gear_j: y[topo.w_gear()],
@@ -142,6 +151,8 @@ impl CaseOutputs {
             initial_energy_j: 0.0,
             end_time_s: 0.0,
             steps: 0,
+            trial_steps: 0,
+            step_collapsed: false,
             slip_towards_impact_m: vec![0.0; n],
             slip_away_from_impact_m: vec![0.0; n],
             work_gear_j: 0.0,
