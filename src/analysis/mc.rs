@@ -70,6 +70,9 @@ pub struct RunFacts {
     /// Quantities reported, with their explicit thresholds (empty: automatic grid).
     pub quantities: Vec<(String, Vec<f64>)>,
     pub step_s: f64,
+    /// The integrator, as [`crate::study::Solver::describe`] names it.
+    #[serde(default)]
+    pub solver: String,
     pub friction_switching_speed_m_s: f64,
     pub target_cov: Option<f64>,
     pub wall_time_s: f64,
@@ -307,6 +310,7 @@ pub fn run(study: &Study, opts: &McOptions, progress: &(dyn Fn(usize) + Sync)) -
         level: opts.level,
         quantities,
         step_s: study.solver.step_s,
+        solver: study.solver.describe(),
         friction_switching_speed_m_s: study.solver.friction_switching_speed_m_s,
         target_cov: opts.target_cov,
         model_digest: study.model_digest(),

@@ -109,6 +109,8 @@ pub struct RareFacts {
     pub design_point_quantity: Option<f64>,
     pub levels: Vec<LevelFacts>,
     pub step_s: f64,
+    /// The integrator, as [`crate::study::Solver::describe`] names it.
+    pub solver: String,
     pub t_end_s: f64,
     pub wall_time_s: f64,
     pub case_steps: u64,
@@ -270,6 +272,7 @@ pub fn run(study: &Study, opts: &RareOptions, progress: &(dyn Fn(usize) + Sync))
             })
             .collect(),
         step_s: study.solver.step_s,
+        solver: study.solver.describe(),
         t_end_s: study.solver.t_end_s,
         wall_time_s,
         case_steps: steps.into_inner(),

@@ -123,7 +123,7 @@ pub fn write_report(dir: &Path, run: &RareRun, command: &str) -> Result<()> {
     let _ = writeln!(s, "| method | {} |", f.method);
     let _ = writeln!(s, "| seed | {} |", f.seed);
     let _ = writeln!(s, "| samples per level N, p0, most levels | {}, {}, {} |", f.per_level, f.p0, f.max_levels);
-    let _ = writeln!(s, "| RK4 step h, t_end | {} s, {} s |", f.step_s, f.t_end_s);
+    let _ = writeln!(s, "| solver, t_end | {}, {} s |", f.solver, f.t_end_s);
     let _ = writeln!(s, "| wall time | {:.2} s |", f.wall_time_s);
     let _ = writeln!(
         s,

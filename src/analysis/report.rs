@@ -247,7 +247,7 @@ pub fn write_summary(dir: &Path, run: &McRun) -> Result<()> {
             writeln!(s, "| cases in which `{e}` broke | {k} of {n} ({:.2} %) |", 100.0 * *k as f64 / n.max(1) as f64);
     }
     let _ = writeln!(s, "| sampling | {} |", f.sampling);
-    let _ = writeln!(s, "| RK4 step h | {} s |", f.step_s);
+    let _ = writeln!(s, "| solver | {} |", f.solver);
     let _ = writeln!(s, "| friction switching speed v0 | {} m/s |", f.friction_switching_speed_m_s);
     let _ = writeln!(s, "| confidence level | {} (Clopper–Pearson) |", f.level);
     if let Some(c) = f.target_cov {

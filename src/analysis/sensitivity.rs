@@ -69,6 +69,8 @@ pub struct SensRun {
     pub wall_time_s: f64,
     pub case_steps: u64,
     pub step_s: f64,
+    /// The integrator, as [`crate::study::Solver::describe`] names it.
+    pub solver: String,
     pub quantities: Vec<QuantityIndices>,
 }
 
@@ -129,6 +131,7 @@ pub fn run(study: &Study, opts: &SensOptions, progress: &(dyn Fn(usize) + Sync))
         wall_time_s,
         case_steps: ev.steps(),
         step_s: study.solver.step_s,
+        solver: study.solver.describe(),
         quantities: result,
     })
 }
@@ -292,11 +295,11 @@ pub fn write_report(dir: &Path, run: &SensRun) -> Result<()> {
     let _ = writeln!(s, "![Sobol' indices](sobol.svg)\n\n## Run facts\n\n| fact | value |\n|---|---|");
     let _ = writeln!(
         s,
-        "| study | `{}` |\n| railimpact version | {} |\n| seed | {} |\n| RK4 step h | {} s |",
+        "| study | `{}` |\n| railimpact version | {} |\n| seed | {} |\n| solver | {} |",
         md(&run.study),
         env!("CARGO_PKG_VERSION"),
         o.seed,
-        run.step_s
+        run.solver
     );
     let _ = writeln!(
         s,

@@ -136,6 +136,19 @@ pub struct Study {
     pub thresholds: Vec<(String, Vec<f64>)>,
 }
 
+impl Solver {
+    /// The integrator as reports name it: `adaptive (Rosenbrock 2(3)), tolerance 1e-5 m` or
+    /// `rk4, h = 1e-5 s`.
+    pub fn describe(&self) -> String {
+        match self.method {
+            crate::kernel::Method::Adaptive => {
+                format!("adaptive (Rosenbrock 2(3)), tolerance {:e} m", self.tolerance_m)
+            }
+            crate::kernel::Method::Rk4 => format!("rk4, h = {:e} s", self.step_s),
+        }
+    }
+}
+
 impl Study {
     /// A digest of everything that decides the cases' results: every parameter and distribution
     /// after `--set`, the elements, the loops read from the curve file, the solver settings, the
