@@ -10,7 +10,7 @@
 #                   merged {cases,exceedance,fragility}.parquet byte-identical (cmp) to one
 #                   unsharded `BIN run` with the same samples, seed and --set
 #   array-base-0    the same as an array 0-3 (--array-base 0)
-#   requeue         a slower run (12000 cases at solver.step_s=1e-5); task 1 is requeued with
+#   requeue         a slower run (12000 cases with RK4 at solver.step_s=1e-5); task 1 is requeued with
 #                   `scontrol requeue <job>_1` while it runs; it must run again (Restarts=1, its
 #                   appended log shows both attempts) and the merge must still be byte-identical
 # Exit code: 0 if all passed, 1 otherwise. Takes about 1 minute on 2 cores.
@@ -220,7 +220,8 @@ scenario_array() {
 
 scenario_requeue() {
     local name=requeue out=$WORK/requeue t0=$SECONDS
-    local samples=12000 set=(--set solver.step_s=1e-5)
+    # The fixed-step RK4 at h = 1e-5 s: slow enough (tens of seconds) to catch a task while it runs.
+    local samples=12000 set=(--set solver.method=rk4 --set solver.step_s=1e-5)
     submit "$name" "$out" --samples $samples --seed $SEED --shards 4 -- "${set[@]}" || return
     local task="${ARRAY_ID}_1" st="" deadline=$((SECONDS + JOB_TIMEOUT))
     # Wait until task 1 runs, give it a moment, and requeue it while it still runs.
