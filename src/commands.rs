@@ -2,7 +2,7 @@
 //! prints. Errors are `anyhow` here; the library's `InputError`s inside them give exit code 2.
 
 use crate::progress::Progress;
-use crate::{KernelArg, SampleArgs};
+use crate::{KernelArg, RareArgs, SampleArgs};
 use anyhow::Context;
 use railimpact::analysis::convergence::{
     largest_good_step, study_steps, study_tolerances, DEFAULT_STEPS_S, DEFAULT_TOLERANCES_M,
@@ -212,22 +212,6 @@ pub fn sensitivity(a: &SampleArgs, bootstrap: usize) -> anyhow::Result<()> {
         );
     }
     Ok(())
-}
-
-/// The arguments of `rare`.
-pub struct RareArgs {
-    pub study: std::path::PathBuf,
-    pub quantity: String,
-    pub threshold: f64,
-    pub seed: u64,
-    pub per_level: usize,
-    pub p0: f64,
-    pub level: f64,
-    pub max_levels: usize,
-    pub out: Option<std::path::PathBuf>,
-    pub threads: Option<usize>,
-    pub set: Vec<String>,
-    pub quiet: bool,
 }
 
 pub fn rare(a: &RareArgs) -> anyhow::Result<()> {

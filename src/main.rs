@@ -60,6 +60,46 @@ pub struct SampleArgs {
     pub quiet: bool,
 }
 
+/// The arguments of `rare`.
+#[derive(clap::Args)]
+pub struct RareArgs {
+    /// The study file (TOML), with some parameters given as distributions.
+    pub study: PathBuf,
+    /// The per-case output, e.g. slip_lading_1_m.
+    #[arg(long)]
+    pub quantity: String,
+    /// The threshold T in the quantity's unit.
+    #[arg(long, allow_negative_numbers = true)]
+    pub threshold: f64,
+    /// Seed of the random streams.
+    #[arg(long)]
+    pub seed: u64,
+    /// Samples per level N.
+    #[arg(long, default_value_t = 2000)]
+    pub per_level: usize,
+    /// Conditional probability per level, in (0, 0.5].
+    #[arg(long, default_value_t = 0.1, allow_negative_numbers = true)]
+    pub p0: f64,
+    /// Confidence level of the interval.
+    #[arg(long, default_value_t = 0.95)]
+    pub level: f64,
+    /// Most levels, level 0 included.
+    #[arg(long, default_value_t = 20)]
+    pub max_levels: usize,
+    /// Output folder (default: results/rare/<study name>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Override a parameter (a number or a distribution table) by its dotted name.
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+    /// No progress and no summary line.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Run one case at the study's nominal values and print its per-case outputs.
@@ -136,43 +176,7 @@ enum Command {
     },
     /// Rare exceedance probability P(quantity > threshold) by subset simulation (rare.json,
     /// levels.parquet, tail.parquet, report.md, tail.svg).
-    Rare {
-        /// The study file (TOML), with some parameters given as distributions.
-        study: PathBuf,
-        /// The per-case output, e.g. slip_lading_1_m.
-        #[arg(long)]
-        quantity: String,
-        /// The threshold T in the quantity's unit.
-        #[arg(long, allow_negative_numbers = true)]
-        threshold: f64,
-        /// Seed of the random streams.
-        #[arg(long)]
-        seed: u64,
-        /// Samples per level N.
-        #[arg(long, default_value_t = 2000)]
-        per_level: usize,
-        /// Conditional probability per level, in (0, 0.5].
-        #[arg(long, default_value_t = 0.1, allow_negative_numbers = true)]
-        p0: f64,
-        /// Confidence level of the interval.
-        #[arg(long, default_value_t = 0.95)]
-        level: f64,
-        /// Most levels, level 0 included.
-        #[arg(long, default_value_t = 20)]
-        max_levels: usize,
-        /// Output folder (default: results/rare/<study name>).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Worker threads (default: all cores).
-        #[arg(long)]
-        threads: Option<usize>,
-        /// Override a parameter (a number or a distribution table) by its dotted name.
-        #[arg(long = "set", value_name = "NAME=VALUE")]
-        set: Vec<String>,
-        /// No progress and no summary line.
-        #[arg(long)]
-        quiet: bool,
-    },
+    Rare(RareArgs),
     /// Combine the shard folders of one run into the outputs of the unsharded run.
     Merge {
         /// The shard folders.
@@ -220,36 +224,7 @@ fn main() -> ExitCode {
             commands::eval(&study, &cases, &out, &set, kernel, threads, quiet)
         }
         Command::Run { common, shard, target_cov } => commands::run(&common, shard.as_deref(), target_cov),
-        Command::Rare {
-            study,
-            quantity,
-            threshold,
-            seed,
-            per_level,
-            p0,
-            level,
-            max_levels,
-            out,
-            threads,
-            set,
-            quiet,
-        } => {
-            let a = commands::RareArgs {
-                study,
-                quantity,
-                threshold,
-                seed,
-                per_level,
-                p0,
-                level,
-                max_levels,
-                out,
-                threads,
-                set,
-                quiet,
-            };
-            commands::rare(&a)
-        }
+        Command::Rare(a) => commands::rare(&a),
         Command::Merge { dirs, out } => commands::merge(&dirs, &out),
         Command::Compare { dirs, quantity, out } => commands::compare(&dirs, &quantity, &out),
         Command::Sensitivity { common, bootstrap } => commands::sensitivity(&common, bootstrap),
