@@ -18,7 +18,7 @@ use crate::error::{Error, InputError, Result};
 use crate::io::{write_atomic, write_table, Column, Table};
 use crate::kernel::{BatchOptions, Status};
 use crate::sampling::normal_space::NormalSpace;
-use crate::sampling::subset::{subset_simulation, StopReason, SubsetOptions, SubsetResult};
+use crate::sampling::subset::{subset_simulation, LevelRow, StopReason, SubsetOptions, SubsetResult};
 use crate::study::{gear_fit, CaseTable, Study};
 use serde::Serialize;
 use std::cell::RefCell;
@@ -42,22 +42,6 @@ pub struct RareOptions {
     /// Most levels, level 0 included.
     pub max_levels: usize,
     pub batch: BatchOptions,
-}
-
-/// One level of `rare.json`.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct LevelFacts {
-    pub level: usize,
-    pub threshold: f64,
-    pub conditional_probability: f64,
-    pub n: usize,
-    pub n_chains: usize,
-    /// Fraction of accepted aCS candidates (`None` at level 0).
-    pub acceptance_rate: Option<f64>,
-    pub n_failed: usize,
-    /// Au & Beck's chain correlation factor γ_j.
-    pub gamma: f64,
-    pub cov: f64,
 }
 
 /// One input at the design point.
@@ -107,7 +91,7 @@ pub struct RareFacts {
     pub design_point: Option<Vec<DesignInput>>,
     /// The quantity at the design point.
     pub design_point_quantity: Option<f64>,
-    pub levels: Vec<LevelFacts>,
+    pub levels: Vec<LevelRow>,
     pub step_s: f64,
     /// The integrator, as [`crate::study::Solver::describe`] names it.
     pub solver: String,
@@ -256,21 +240,7 @@ pub fn run(study: &Study, opts: &RareOptions, progress: &(dyn Fn(usize) + Sync))
             .collect(),
         design_point,
         design_point_quantity: result.design_point.as_ref().map(|d| d.quantity),
-        levels: result
-            .levels
-            .iter()
-            .map(|l| LevelFacts {
-                level: l.level,
-                threshold: l.threshold,
-                conditional_probability: l.conditional_probability,
-                n: l.n,
-                n_chains: l.n_chains,
-                acceptance_rate: l.acceptance_rate,
-                n_failed: l.n_failed,
-                gamma: l.gamma,
-                cov: l.cov,
-            })
-            .collect(),
+        levels: result.levels.clone(),
         step_s: study.solver.step_s,
         solver: study.solver.describe(),
         t_end_s: study.solver.t_end_s,

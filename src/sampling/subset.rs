@@ -105,7 +105,7 @@ pub enum StopReason {
 }
 
 /// One sampled level.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct LevelRow {
     /// 0 = plain Monte Carlo; j >= 1 = chains conditioned on Y > (threshold of row j − 1).
     pub level: usize,
