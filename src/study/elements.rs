@@ -63,10 +63,7 @@ pub fn links(t: &Reader, ladings: &[Lading]) -> Result<Vec<ElementInput>, InputE
     let names: Vec<&str> = ladings.iter().map(|l| l.name.as_str()).collect();
     let mut out = Vec::new();
     for (name, value) in t.entries() {
-        if let Some(reason) = super::reader::name_problem(name) {
-            return Err(t.bad(name, &Value::String(name.clone()), reason));
-        }
-        let l = t.table(name)?.ok_or_else(|| t.bad(name, value, "must be a table"))?;
+        let l = t.named_table(name, value)?;
         let (a, b) = between(&l, &names, false)?;
         out.push(ElementInput {
             kind: Kind::SpringDamper,
@@ -112,10 +109,7 @@ pub fn securement(t: &Reader, ladings: &[Lading]) -> Result<Vec<ElementInput>, I
     let kinds: Vec<&str> = Kind::ALL.iter().filter(|k| is_securement(**k)).map(|k| k.name()).collect();
     let mut out = Vec::new();
     for (name, value) in t.entries() {
-        if let Some(reason) = super::reader::name_problem(name) {
-            return Err(t.bad(name, &Value::String(name.clone()), reason));
-        }
-        let l = t.table(name)?.ok_or_else(|| t.bad(name, value, "must be a table"))?;
+        let l = t.named_table(name, value)?;
         let kind_name = l.required_string("kind")?;
         let kind = Kind::from_name(kind_name).filter(|k| is_securement(*k)).ok_or_else(|| {
             l.bad("kind", &Value::String(kind_name.into()), &format!("unknown kind; known: {}", kinds.join(", ")))

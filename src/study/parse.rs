@@ -170,10 +170,7 @@ fn read_ladings(t: &Reader) -> Result<(Vec<Lading>, Vec<super::ElementInput>), I
     let mut ladings = Vec::new();
     let mut contacts = Vec::new();
     for (name, value) in t.entries() {
-        if let Some(reason) = super::reader::name_problem(name) {
-            return Err(t.bad(name, &Value::String(name.clone()), reason));
-        }
-        let l = t.table(name)?.ok_or_else(|| t.bad(name, value, "must be a table"))?;
+        let l = t.named_table(name, value)?;
         let on = l.required_string("on")?;
         let support = elements::body_index(on, &names).ok_or_else(|| {
             l.bad("on", &Value::String(on.into()), "must be `struck_car` or the name of another lading")

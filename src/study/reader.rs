@@ -159,6 +159,15 @@ impl<'a> Reader<'a> {
         }
     }
 
+    /// Entry `name` (with `value`) of this table as the table of a named thing (a lading, a link,
+    /// a securement element): its name checked by [`name_problem`], its value a table.
+    pub fn named_table(&self, name: &str, value: &Value) -> Result<Reader<'a>, InputError> {
+        if let Some(reason) = name_problem(name) {
+            return Err(self.bad(name, &Value::String(name.to_string()), reason));
+        }
+        self.table(name)?.ok_or_else(|| self.bad(name, value, "must be a table"))
+    }
+
     /// The entries of this table in file order.
     pub fn entries(&self) -> impl Iterator<Item = (&'a String, &'a Value)> {
         self.table.iter()
