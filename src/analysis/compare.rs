@@ -40,8 +40,8 @@ fn column<'a>(t: &'a Table, name: &str, dir: &Path) -> Result<&'a Column> {
 /// Reads the run in `dir`, for `quantity`.
 pub fn read_method(dir: &Path, quantity: &str) -> Result<Method> {
     let json = dir.join("run.json");
-    let text = std::fs::read_to_string(&json)
-        .map_err(|e| InputError::Unreadable { file: json.display().to_string(), reason: e.to_string() })?;
+    let text = crate::limits::read_text(&json, crate::limits::TEXT_FILE_MAX_BYTES)
+        .map_err(|problem| InputError::File { file: json.display().to_string(), problem })?;
     let facts: RunFacts = serde_json::from_str(&text)
         .map_err(|e| InputError::BadTable { file: json.display().to_string(), reason: e.to_string() })?;
     let exc = read_parquet(&dir.join("exceedance.parquet"))?;
