@@ -136,9 +136,9 @@ pub fn run(a: &SampleArgs, shard: Option<&str>, target_cov: Option<f64>) -> anyh
         }
         eprintln!(
             "{} cases in {:.2} s: {:.1} cases/s, {:.3e} case-steps/s; wrote {}/{{cases,exceedance,fragility}}.parquet, run.json, summary.md",
-            result.cases.rows(),
+            result.rows(),
             f.wall_time_s,
-            result.cases.rows() as f64 / f.wall_time_s,
+            result.rows() as f64 / f.wall_time_s,
             f.case_steps as f64 / f.wall_time_s,
             out.display()
         );
@@ -259,7 +259,7 @@ pub fn merge(dirs: &[std::path::PathBuf], out: &Path) -> anyhow::Result<()> {
     let refs: Vec<&Path> = dirs.iter().map(|d| d.as_path()).collect();
     let merged = mc::merge(&refs)?;
     mc::write_run(out, &merged)?;
-    eprintln!("merged {} shards, {} cases, into {}", dirs.len(), merged.cases.rows(), out.display());
+    eprintln!("merged {} shards, {} cases, into {}", dirs.len(), merged.rows(), out.display());
     Ok(())
 }
 

@@ -267,7 +267,8 @@ fn adaptive_monte_carlo_is_bit_identical_across_threads_and_shards() {
         batch: BatchOptions::with_threads(Some(threads)).unwrap(),
         checkpoint: None,
     };
-    let cases = |o: &McOptions| to_parquet(&mc::run(&study, o, &|_| {}).expect("run").cases).unwrap();
+    let cases =
+        |o: &McOptions| to_parquet(&mc::run(&study, o, &|_| {}).expect("run").cases.to_table().unwrap()).unwrap();
     let one = cases(&opts(1, None));
     assert!(one == cases(&opts(2, None)), "1 vs 2 threads");
     let dir = tempfile::tempdir().unwrap();
@@ -279,5 +280,5 @@ fn adaptive_monte_carlo_is_bit_identical_across_threads_and_shards() {
         })
         .collect();
     let merged = mc::merge(&shards.iter().map(|p| p.as_path()).collect::<Vec<_>>()).unwrap();
-    assert!(to_parquet(&merged.cases).unwrap() == one, "merged shards differ from one run");
+    assert!(to_parquet(&merged.cases.to_table().unwrap()).unwrap() == one, "merged shards differ from one run");
 }

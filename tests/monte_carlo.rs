@@ -60,7 +60,7 @@ fn exceedance_estimate_covers_the_probability_known_from_the_deterministic_model
     let mut opts = options(1200, 42);
     opts.extra_thresholds = vec![("slip_lading_2_m".into(), s_limit)];
     let r = run(&study, &opts);
-    let row = r.exceedance.iter().find(|e| e.quantity == "slip_lading_2_m" && e.threshold == s_limit).unwrap();
+    let row = r.stats.exceedance.iter().find(|e| e.quantity == "slip_lading_2_m" && e.threshold == s_limit).unwrap();
     assert_eq!(row.n, 1200);
     assert_eq!(row.n_failed, 0);
     assert!(
@@ -149,9 +149,9 @@ fn small_study() -> Study {
 
 fn parquet_bytes(r: &McRun) -> [Vec<u8>; 3] {
     [
-        to_parquet(&r.cases).unwrap(),
-        to_parquet(&mc::exceedance_table(&r.exceedance)).unwrap(),
-        to_parquet(&mc::fragility_table(&r.fragility)).unwrap(),
+        to_parquet(&r.cases.to_table().unwrap()).unwrap(),
+        to_parquet(&mc::exceedance_table(&r.stats.exceedance)).unwrap(),
+        to_parquet(&mc::fragility_table(&r.stats.fragility)).unwrap(),
     ]
 }
 
@@ -262,9 +262,15 @@ fn target_cov_stops_early_once_the_smallest_probability_is_precise_enough() {
     let mut opts = options(100_000, 9);
     opts.target_cov = Some(0.2);
     let r = run(&study, &opts);
-    let n = r.cases.rows();
+    let n = r.rows() as usize;
     assert!(n < 100_000 && n.is_multiple_of(1024), "{n} cases");
     // The smallest requested probability (a slip_lading_2_m threshold) meets the target.
-    let p = r.exceedance.iter().filter(|e| e.quantity == "slip_lading_2_m").map(|e| e.probability).fold(1.0, f64::min);
+    let p = r
+        .stats
+        .exceedance
+        .iter()
+        .filter(|e| e.quantity == "slip_lading_2_m")
+        .map(|e| e.probability)
+        .fold(1.0, f64::min);
     assert!(((1.0 - p) / (n as f64 * p)).sqrt() <= 0.2, "p = {p}, n = {n}");
 }

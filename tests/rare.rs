@@ -149,7 +149,7 @@ fn subset_simulation_and_crude_monte_carlo_agree_near_1e2() {
         checkpoint: None,
     };
     let crude = mc::run(&study, &mc_opts, &|_| {}).unwrap();
-    let row = crude.exceedance.iter().find(|x| x.quantity == QUANTITY && x.threshold == s).unwrap();
+    let row = crude.stats.exceedance.iter().find(|x| x.quantity == QUANTITY && x.threshold == s).unwrap();
     eprintln!(
         "exact {p_true:.4e}; subset {:.4e} [{:.4e}, {:.4e}] ({} runs); crude {:.4e} [{:.4e}, {:.4e}] ({} runs)",
         r.probability, r.ci_low, r.ci_high, r.model_runs, row.probability, row.ci_low, row.ci_high, row.n

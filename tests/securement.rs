@@ -266,8 +266,8 @@ fn shards_of_a_securement_run_merge_to_the_unsharded_files() {
     }
     let refs: Vec<&Path> = dirs.iter().map(|d| d.as_path()).collect();
     let merged = mc::merge(&refs).unwrap();
-    let bytes = |r: &mc::McRun| railimpact::io::table::to_parquet(&r.cases).unwrap();
+    let bytes = |r: &mc::McRun| railimpact::io::table::to_parquet(&r.cases.to_table().unwrap()).unwrap();
     assert!(bytes(&whole) == bytes(&merged), "merged cases.parquet differs from the unsharded one");
-    assert!(whole.cases.column("broken_front_lashing").is_some());
+    assert!(whole.cases.to_table().unwrap().column("broken_front_lashing").is_some());
     let _ = ROOT;
 }

@@ -111,7 +111,8 @@ impl Checkpoint {
         Ok(Checkpoint { dir: dir.to_path_buf(), written: std::cell::Cell::new(0) })
     }
 
-    fn chunk_path(&self, first_id: u64) -> PathBuf {
+    /// The file of the chunk starting at case `first_id`.
+    pub fn chunk_path(&self, first_id: u64) -> PathBuf {
         self.dir.join(format!("chunk-{first_id:020}.parquet"))
     }
 

@@ -1,18 +1,14 @@
 //! Fitted fragility functions of a Monte Carlo run: for every quantity and threshold, the lognormal
 //! P(quantity > threshold | impact speed v) = Φ(ln(v/θ)/β) fitted by maximum likelihood to the 0/1
-//! outcomes of every case (Baker 2015, Earthquake Spectra 31(1); [`crate::stats::fragility_fit`]).
+//! outcomes of the cases (Baker 2015, Earthquake Spectra 31(1); [`crate::stats::fragility_fit`]).
 //!
-//! In: the quantities and thresholds of a run and its case table (`impact_speed_kmh`, the outputs,
-//! `status`). Cases whose status is not `ok` are left out of the fit, as from the probabilities. Out:
-//! one [`FitRow`] per identifiable (quantity, threshold), the `fragility_fit.parquet` table, and
-//! for every left-out pair the reason (no exceedances, all of them, outcomes separated by speed).
-//! The fits are independent of each other and run in parallel; each is deterministic, so the rows
-//! do not depend on the thread count.
+//! The fits are made from counts of the ok cases per 0.01 km/h speed bin ([`super::tally`]);
+//! this file holds what comes out: one [`FitRow`] per identifiable (quantity, threshold), the
+//! `fragility_fit.parquet` table, for every left-out pair the reason (no exceedances, all of them,
+//! outcomes separated by speed), and the fitted curve with its band for the pictures.
 
-use super::pipeline::ok_rows;
 use crate::io::{Column, Table};
-use crate::stats::fragility_fit::{fit_fragility, FragilityFit};
-use rayon::prelude::*;
+use crate::stats::fragility_fit::FragilityFit;
 
 /// One fitted fragility.
 #[derive(Debug, Clone, PartialEq)]
@@ -28,35 +24,6 @@ pub struct Unfitted {
     pub quantity: String,
     pub threshold: f64,
     pub reason: String,
-}
-
-/// Fits every `(quantity, thresholds)` pair to the ok cases of `cases` at confidence `level`.
-pub fn fit_all(quantities: &[(String, Vec<f64>)], cases: &Table, level: f64) -> (Vec<FitRow>, Vec<Unfitted>) {
-    let ok = ok_rows(cases);
-    let speeds = cases.f64_column("impact_speed_kmh").unwrap_or_default();
-    let pairs: Vec<(&String, f64, Vec<f64>)> = quantities
-        .iter()
-        .flat_map(|(q, th)| {
-            let values = cases.f64_column(q).unwrap_or_default();
-            th.iter().map(move |&t| (q, t, values.clone())).collect::<Vec<_>>()
-        })
-        .collect();
-    let results: Vec<_> = pairs
-        .par_iter()
-        .map(|(q, t, values)| {
-            let (v, y): (Vec<f64>, Vec<bool>) =
-                speeds.iter().zip(values).zip(&ok).filter(|(_, o)| **o).map(|((s, x), _)| (*s, *x > *t)).unzip();
-            (q.to_string(), *t, fit_fragility(&v, &y, level))
-        })
-        .collect();
-    let (mut fits, mut left_out) = (Vec::new(), Vec::new());
-    for (quantity, threshold, r) in results {
-        match r {
-            Ok(fit) => fits.push(FitRow { quantity, threshold, fit }),
-            Err(e) => left_out.push(Unfitted { quantity, threshold, reason: e.to_string() }),
-        }
-    }
-    (fits, left_out)
 }
 
 /// `fragility_fit.parquet`'s table.

@@ -1,33 +1,33 @@
 //! Monte Carlo reliability runs: sample the study's random inputs case by case, evaluate them in
 //! lockstep batches, and estimate exceedance probabilities and fragility curves; merge shards.
 //!
-//! In: a study with distributions, [`McOptions`]. Out: an [`McRun`] (the case table, the
+//! In: a study with distributions, [`McOptions`]. Out: an [`McRun`] (where the case table is, the
 //! exceedance and fragility rows, the fitted fragility functions, the run's facts) that [`write_run`]
 //! puts in a folder as `cases.parquet`, `exceedance.parquet`, `fragility.parquet`,
 //! `fragility_fit.parquet`, `run.json` and `summary.md`.
+//! Memory does not grow with the run: cases are computed a chunk at a time, each chunk goes to
+//! the checkpoint folder and into the first pass of the statistics ([`super::tally`]), and the
+//! second pass and `cases.parquet` stream the chunks back ([`super::case_stream`]).
 //! Case `i`'s inputs depend only on `(seed, i)` ([`crate::sampling::design`]), and every case is
 //! computed independently, so the Parquet files are bit-identical whatever the thread count,
 //! batch size or sharding; [`merge`] of the shards of a run reproduces the unsharded files.
 
+use super::case_stream::CaseChunks;
 use super::checkpoint::{Checkpoint, RunArgs};
-use super::fragility::{FitRow, Unfitted};
 use super::pipeline::{evaluate_table, ok_rows};
+pub use super::tally::Flags;
+use super::tally::{Counts, Extent, RunStats};
 use crate::error::{Error, InputError, Result};
 use crate::fit::GearFit;
-use crate::io::table::read_parquet;
+use crate::io::table::ParquetGroups;
 use crate::io::{write_atomic, Column, Table};
 use crate::kernel::{BatchOptions, CaseOutputs};
 use crate::sampling::design::Design;
-use crate::stats::{exceedance_rows, fragility_rows, ExceedanceRow, FragilityRow};
+use crate::stats::{ExceedanceRow, FragilityRow};
 use crate::study::{gear_fit, topology, CaseTable, Study};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
-
-/// Width of the impact-speed bins of the fragility curves (km/h).
-pub const SPEED_BIN_KMH: f64 = 0.5;
-/// Points of the automatic threshold grid of a quantity without thresholds.
-pub const GRID_POINTS: usize = 25;
 /// Cases per chunk when sampling towards a target coefficient of variation.
 pub const COV_CHUNK: usize = 1024;
 /// Cases per checkpointed chunk otherwise (chunks start at multiples of it).
@@ -89,40 +89,20 @@ pub struct RunFacts {
 #[derive(Debug, Clone)]
 pub struct McRun {
     pub facts: RunFacts,
-    pub cases: Table,
-    pub exceedance: Vec<ExceedanceRow>,
-    pub fragility: Vec<FragilityRow>,
-    /// Fitted lognormal fragility functions, and the (quantity, threshold) pairs left out.
-    pub fragility_fit: Vec<FitRow>,
-    pub fragility_unfitted: Vec<Unfitted>,
+    /// Where the case table is (streamed into `cases.parquet` by [`write_run`]).
+    pub cases: CaseChunks,
+    /// The first pass's counts and ranges: cases, failures, steps, value ranges.
+    pub extent: Extent,
+    /// Exceedance and fragility rows, fitted fragility functions, survival curves, histograms.
+    pub stats: RunStats,
     /// How many cases rest on extrapolation, and how many lashings broke.
     pub flags: Flags,
 }
 
-/// Counts of the cases whose result rests on extrapolation, or in which an element broke.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Flags {
-    /// Cases whose impact speed lies outside the tested loops (`loop_speed_extrapolated`).
-    pub loop_speed_extrapolated: u64,
-    /// Cases in which a gear closed past its solid travel (`gear_solid`).
-    pub gear_solid: u64,
-    /// Per breakable element (`broken_<NAME>` column), the cases in which it broke.
-    pub broken: Vec<(String, u64)>,
-}
-
-impl Flags {
-    /// Counts the 0/1 flag columns of a case table.
-    pub fn of(cases: &Table) -> Flags {
-        let count = |name: &str| cases.f64_column(name).map_or(0, |v| v.iter().filter(|x| **x > 0.5).count() as u64);
-        Flags {
-            loop_speed_extrapolated: count("loop_speed_extrapolated"),
-            gear_solid: count("gear_solid"),
-            broken: cases
-                .names
-                .iter()
-                .filter_map(|n| n.strip_prefix("broken_").map(|e| (e.to_string(), count(n))))
-                .collect(),
-        }
+impl McRun {
+    /// Cases in the run.
+    pub fn rows(&self) -> u64 {
+        self.extent.n
     }
 }
 
@@ -184,23 +164,33 @@ pub fn shard_range(n: u64, shard: Option<(usize, usize)>) -> (u64, u64) {
     }
 }
 
-/// Memory a run may hold for its case table (bytes): beyond it, ask for shards.
-pub const CASE_TABLE_BYTES: u64 = 8 << 30;
+/// Disk one run may fill with its case table (bytes, before compression): the checkpoint chunks
+/// and `cases.parquet`. Beyond it, ask for shards.
+pub const CASE_TABLE_DISK_BYTES: u64 = 1 << 40;
+/// Memory the Latin hypercube permutations may take (bytes): they span the whole run.
+pub const LHS_BYTES: u64 = 8 << 30;
 
-/// Refuses a run whose case table could not be held in memory.
-fn check_memory(study: &Study, cases: u64, samples: usize) -> Result<()> {
+/// Refuses a run whose case table would not fit on a machine's disk, or whose Latin hypercube
+/// would not fit in memory.
+fn check_size(study: &Study, cases: u64, samples: usize) -> Result<()> {
     let per_case = 8 * (output_names(study).len() + study.random.len() + 2) as u64 + 32;
-    match cases.checked_mul(per_case) {
-        Some(b) if b <= CASE_TABLE_BYTES => Ok(()),
-        _ => Err(InputError::BadArgument {
-            arg: format!("--samples {samples}"),
-            reason: format!(
-                "{cases} cases of about {per_case} bytes each do not fit the {} GiB a run may hold in memory; split the run with --shard K/M",
-                CASE_TABLE_BYTES >> 30
-            ),
-        }
-        .into()),
+    let refuse = |reason: String| -> Result<()> {
+        Err(InputError::BadArgument { arg: format!("--samples {samples}"), reason }.into())
+    };
+    if cases.checked_mul(2 * per_case).is_none_or(|b| b > CASE_TABLE_DISK_BYTES) {
+        return refuse(format!(
+            "{cases} cases of about {per_case} bytes each, in the checkpoint and in cases.parquet, are more than the {} TiB one run may write; split the run with --shard K/M",
+            CASE_TABLE_DISK_BYTES >> 40
+        ));
     }
+    let lhs = (samples as u64).checked_mul(4 * study.random.len() as u64);
+    if study.sampling.latin_hypercube && !lhs.is_some_and(|b| b <= LHS_BYTES && samples <= u32::MAX as usize) {
+        return refuse(format!(
+            "a Latin hypercube of {samples} cases holds a permutation of every case id per input, more than the {} GiB it may take; use random sampling with --shard K/M",
+            LHS_BYTES >> 30
+        ));
+    }
+    Ok(())
 }
 
 /// Runs the study's Monte Carlo.
@@ -220,8 +210,7 @@ pub fn run(study: &Study, opts: &McOptions, progress: &(dyn Fn(usize) + Sync)) -
     }
     let n = opts.samples as u64;
     let (first, end) = shard_range(n, opts.shard);
-    // Latin hypercube permutations span the whole run, whichever shard this is.
-    check_memory(study, if study.sampling.latin_hypercube { n } else { end - first }, opts.samples)?;
+    check_size(study, end - first, opts.samples)?;
     let quantities = quantities(study, &opts.extra_thresholds)?;
     if opts.target_cov.is_some() && quantities.iter().all(|(_, t)| t.is_empty()) {
         return Err(bad(
@@ -250,7 +239,10 @@ pub fn run(study: &Study, opts: &McOptions, progress: &(dyn Fn(usize) + Sync)) -
     let chunk_cases = if opts.target_cov.is_some() { COV_CHUNK } else { CHECKPOINT_CASES } as u64;
     let mut tracker = CovTracker::new(&quantities);
     let started = Instant::now();
-    let mut cases: Option<Table> = None;
+    // The columns, from a table of no cases (an empty shard's whole table).
+    let mut cases = CaseChunks::new(evaluate_cases(study, &fit, &design, &[], &opts.batch, progress)?);
+    let input_names: Vec<String> = study.random.iter().map(|r| r.name.clone()).collect();
+    let mut extent = Extent::new(&quantities, &input_names);
     let mut next = first;
     while next < end {
         // Chunks start at multiples of the chunk size, whichever shard this is.
@@ -274,9 +266,10 @@ pub fn run(study: &Study, opts: &McOptions, progress: &(dyn Fn(usize) + Sync)) -
             }
         };
         tracker.add(&chunk);
-        match &mut cases {
-            None => cases = Some(chunk),
-            Some(t) => t.append(chunk).map_err(&bad)?,
+        extent.add(&chunk);
+        match &checkpoint {
+            Some(c) => cases.push_file(c.chunk_path(next)),
+            None => cases.push_table(chunk),
         }
         next = stop;
         if opts.target_cov.is_some_and(|target| tracker.cov() <= target) {
@@ -284,13 +277,9 @@ pub fn run(study: &Study, opts: &McOptions, progress: &(dyn Fn(usize) + Sync)) -
         }
     }
     // An empty shard (more shards than cases) is valid: its tables have no rows.
-    let cases = match cases {
-        Some(c) => c,
-        None => evaluate_cases(study, &fit, &design, &[], &opts.batch, progress)?,
-    };
     let wall_time_s = started.elapsed().as_secs_f64();
-    let case_steps = cases.f64_column("steps").map_or(0, |v| v.iter().sum::<f64>() as u64);
-    let last = cases.f64_column("case_id").and_then(|v| v.last().copied()).map_or(first, |v| v as u64 + 1);
+    let case_steps = extent.case_steps;
+    let last = extent.last_id.map_or(first, |v| v + 1);
     let s = &study.sampling;
     let facts = RunFacts {
         version: env!("CARGO_PKG_VERSION").into(),
@@ -318,7 +307,7 @@ pub fn run(study: &Study, opts: &McOptions, progress: &(dyn Fn(usize) + Sync)) -
         wall_time_s,
         case_steps,
     };
-    Ok(analyse(facts, cases))
+    summarise(facts, cases, extent)
 }
 
 fn evaluate_cases(
@@ -336,16 +325,6 @@ fn evaluate_cases(
         ("impact_speed_kmh".to_string(), Column::F64(ev.impact_speed_kmh.clone())),
     ];
     Ok(ev.table(leading, &table))
-}
-
-/// Thresholds of a quantity: its explicit ones, or an automatic grid from 0 to the largest value
-/// seen among the cases that completed.
-fn thresholds_of(explicit: &[f64], values: &[f64], ok: &[bool]) -> Vec<f64> {
-    if !explicit.is_empty() {
-        return explicit.to_vec();
-    }
-    let max = values.iter().zip(ok).filter(|(_, o)| **o).map(|(v, _)| *v).fold(0.0, f64::max);
-    (0..GRID_POINTS).map(|i| max * i as f64 / (GRID_POINTS - 1) as f64).collect()
 }
 
 /// The coefficient of variation of the smallest requested probability, kept up to date chunk by
@@ -390,40 +369,15 @@ impl CovTracker {
     }
 }
 
-/// Edges of the fragility bins: every 0.5 km/h over the range the cases cover (impact speeds are
-/// bounded by the study's checks, so this is at most a few hundred bins); none without cases.
-fn speed_bin_edges(speeds: &[f64]) -> Vec<f64> {
-    if speeds.is_empty() {
-        return Vec::new();
-    }
-    let (lo, hi) = speeds.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
-    let lo = (lo / SPEED_BIN_KMH).floor() * SPEED_BIN_KMH;
-    let mut hi = (hi / SPEED_BIN_KMH).ceil() * SPEED_BIN_KMH;
-    if hi <= lo {
-        hi = lo + SPEED_BIN_KMH;
-    }
-    let bins = ((hi - lo) / SPEED_BIN_KMH).round() as usize;
-    (0..=bins).map(|i| lo + SPEED_BIN_KMH * i as f64).collect()
-}
-
-/// Exceedance and fragility rows from a case table (the same for a run and for merged shards).
-pub fn analyse(facts: RunFacts, cases: Table) -> McRun {
-    let ok = ok_rows(&cases);
-    let speeds = cases.f64_column("impact_speed_kmh").unwrap_or_default();
-    let edges = speed_bin_edges(&speeds);
-    let mut exceedance = Vec::new();
-    let mut fragility = Vec::new();
-    let mut all_thresholds = Vec::new();
-    for (q, explicit) in &facts.quantities {
-        let values = cases.f64_column(q).unwrap_or_default();
-        let th = thresholds_of(explicit, &values, &ok);
-        exceedance.extend(exceedance_rows(q, &th, &values, &ok, facts.level));
-        fragility.extend(fragility_rows(q, &th, &values, &ok, &speeds, &edges, facts.level));
-        all_thresholds.push((q.clone(), th));
-    }
-    let (fragility_fit, fragility_unfitted) = super::fragility::fit_all(&all_thresholds, &cases, facts.level);
-    let flags = Flags::of(&cases);
-    McRun { facts, cases, exceedance, fragility, fragility_fit, fragility_unfitted, flags }
+/// The second pass over the cases of a run (or of merged shards, the same way): exceedance and
+/// fragility rows, fits, survival curves and histograms.
+fn summarise(facts: RunFacts, cases: CaseChunks, extent: Extent) -> Result<McRun> {
+    let mut counts = Counts::new(&extent, &facts.quantities);
+    cases.for_each(|t| {
+        counts.add(t);
+        Ok(())
+    })?;
+    Ok(McRun { flags: extent.flags.clone(), stats: counts.finish(&extent, facts.level), facts, cases, extent })
 }
 
 /// `exceedance.parquet`'s table.
@@ -458,17 +412,14 @@ pub fn fragility_table(rows: &[FragilityRow]) -> Table {
 /// Writes a run's files into `dir` as a unit ([`crate::io::OutputDir`]); `run.json` records the
 /// digest of the `cases.parquet` bytes it was written with.
 pub fn write_run(dir: &Path, run: &McRun) -> Result<()> {
-    use crate::io::table::to_parquet;
     use crate::io::write_table;
     let tx = crate::io::OutputDir::begin(dir)?;
     let dir = tx.path();
-    let cases_path = dir.join("cases.parquet");
-    let bytes = to_parquet(&run.cases).map_err(|source| Error::Parquet { path: cases_path.clone(), source })?;
-    write_atomic(&cases_path, &bytes)?;
-    write_table(&dir.join("exceedance.parquet"), &exceedance_table(&run.exceedance))?;
-    write_table(&dir.join("fragility.parquet"), &fragility_table(&run.fragility))?;
-    write_table(&dir.join("fragility_fit.parquet"), &super::fragility::fit_table(&run.fragility_fit))?;
-    let facts = RunFacts { cases_digest: crate::digest::digest(&bytes), ..run.facts.clone() };
+    let cases_digest = run.cases.write_parquet(&dir.join("cases.parquet"))?;
+    write_table(&dir.join("exceedance.parquet"), &exceedance_table(&run.stats.exceedance))?;
+    write_table(&dir.join("fragility.parquet"), &fragility_table(&run.stats.fragility))?;
+    write_table(&dir.join("fragility_fit.parquet"), &super::fragility::fit_table(&run.stats.fragility_fit))?;
+    let facts = RunFacts { cases_digest, ..run.facts.clone() };
     let json = serde_json::to_string_pretty(&facts).expect("facts serialise");
     write_atomic(&dir.join("run.json"), json.as_bytes())?;
     super::report::write_summary(dir, run)?;
@@ -496,14 +447,16 @@ fn differs(f: &RunFacts, first: &RunFacts) -> Option<&'static str> {
     checks.into_iter().find_map(super::checkpoint::first_difference)
 }
 
-/// Reads shard `d`'s cases and checks them against its `run.json`: the file is the one that run
-/// wrote (digest), and it holds exactly the case ids of the shard's range, once each, in order.
-fn shard_cases(d: &Path, f: &RunFacts) -> Result<Table> {
+/// Checks shard `d`'s cases against its `run.json` as it reads them into `extent`: the file is
+/// the one that run wrote (digest), and it holds exactly the case ids of the shard's range, once
+/// each, in order, with the columns of `template`.
+fn shard_cases(d: &Path, f: &RunFacts, template: &Table, extent: &mut Extent) -> Result<std::path::PathBuf> {
     let bad = |reason: String| -> Error { InputError::BadShard { shard: d.display().to_string(), reason }.into() };
     let path = d.join("cases.parquet");
-    let bytes = crate::limits::read_bytes(&path, crate::limits::CASE_TABLE_MAX_BYTES)
+    crate::limits::check_input_file(&path, u64::MAX)
         .map_err(|problem| InputError::File { file: path.display().to_string(), problem })?;
-    if crate::digest::digest(&bytes) != f.cases_digest {
+    let digest = crate::digest::digest_file(&path).map_err(|source| Error::Io { path: path.clone(), source })?;
+    if digest != f.cases_digest {
         return Err(bad("cases.parquet is not the file this shard's run.json was written with (another shard's, another run's, or altered)".into()));
     }
     let (k, m) = f.shard.expect("checked to be a shard");
@@ -514,12 +467,25 @@ fn shard_cases(d: &Path, f: &RunFacts) -> Result<Table> {
             f.case_range, f.samples
         )));
     }
-    let t = read_parquet(&path)?;
-    let ids = t.f64_column("case_id").unwrap_or_default();
-    if ids.len() as u64 != end - first || ids.iter().zip(first..).any(|(&i, want)| i != want as f64) {
-        return Err(bad(format!("cases.parquet does not hold case ids {first}..{end} once each ({} rows)", ids.len())));
+    let groups = ParquetGroups::open(&path, u64::MAX)?;
+    if groups.template().names != template.names {
+        return Err(bad("cases.parquet has other columns than the first shard's".into()));
     }
-    Ok(t)
+    let mut want = first;
+    let wrong = |rows: u64| bad(format!("cases.parquet does not hold case ids {first}..{end} once each ({rows} rows)"));
+    groups.for_each(|t| {
+        let ids = t.f64_column("case_id").unwrap_or_default();
+        if ids.iter().zip(want..).any(|(&i, w)| i != w as f64) || want + ids.len() as u64 > end {
+            return Err(wrong(groups.rows()));
+        }
+        want += ids.len() as u64;
+        extent.add(&t);
+        Ok(())
+    })?;
+    if want != end {
+        return Err(wrong(groups.rows()));
+    }
+    Ok(path)
 }
 
 /// Combines the shard folders of one run into the outputs of the unsharded run. Every shard must
@@ -560,13 +526,12 @@ pub fn merge(dirs: &[&Path]) -> Result<McRun> {
         }
         .into());
     }
-    let mut cases: Option<Table> = None;
+    let template = ParquetGroups::open(&shards[0].1.join("cases.parquet"), u64::MAX)?.template();
+    let inputs: Vec<String> = first.random_inputs.iter().map(|(n, _)| n.clone()).collect();
+    let mut extent = Extent::new(&first.quantities, &inputs);
+    let mut cases = CaseChunks::new(template.clone());
     for (f, d) in &shards {
-        let t = shard_cases(d, f)?;
-        match &mut cases {
-            None => cases = Some(t),
-            Some(all) => all.append(t).map_err(|reason| InputError::BadShard { shard: name(d), reason })?,
-        }
+        cases.push_file(shard_cases(d, f, &template, &mut extent)?);
     }
     let facts = RunFacts {
         shard: None,
@@ -576,5 +541,5 @@ pub fn merge(dirs: &[&Path]) -> Result<McRun> {
         cases_digest: String::new(),
         ..first
     };
-    Ok(analyse(facts, cases.expect("at least one shard")))
+    summarise(facts, cases, extent)
 }

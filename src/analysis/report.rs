@@ -6,30 +6,25 @@
 
 use super::fragility::curve_with_band;
 use super::mc::McRun;
-use super::pipeline::ok_rows;
 use crate::error::Result;
 use crate::io::plot::{force_axis, write_svg, Panel, Series, Style};
 use crate::io::write_atomic;
-use crate::stats::survival_curve;
 use std::fmt::Write;
 use std::path::Path;
 
-/// The largest |value| of a quantity over the ok cases (for its axis unit).
+/// The largest |value| of a quantity or an input over the cases (for its axis unit).
 fn max_abs(run: &McRun, q: &str) -> f64 {
-    run.cases.f64_column(q).unwrap_or_default().iter().filter(|v| v.is_finite()).fold(0.0, |m, v| m.max(v.abs()))
+    run.extent.max_abs(q)
 }
 
-/// Each quantity's empirical survival function from every ok case, with its Clopper–Pearson band,
-/// on a log probability axis.
+/// Each quantity's empirical survival function (every case in the tail, a grid of 400 values in
+/// the body), with its Clopper–Pearson band, on a log probability axis.
 fn exceedance_panels(run: &McRun) -> Vec<Panel> {
-    let ok = ok_rows(&run.cases);
-    run.facts
-        .quantities
+    run.stats
+        .survival
         .iter()
-        .map(|(q, _)| {
+        .map(|(q, curve)| {
             let (factor, label) = force_axis(q, max_abs(run, q));
-            let values = run.cases.f64_column(q).unwrap_or_default();
-            let curve = survival_curve(&values, &ok, run.facts.level, 400);
             let positive: Vec<_> = curve.iter().filter(|p| p.probability > 0.0).collect();
             Panel {
                 title: format!("P({label} > y), every case"),
@@ -61,7 +56,7 @@ fn shown_limits(run: &McRun, q: &str, explicit: &[f64]) -> Vec<f64> {
     if !explicit.is_empty() {
         return explicit.to_vec();
     }
-    let grid: Vec<f64> = run.exceedance.iter().filter(|r| r.quantity == q).map(|r| r.threshold).collect();
+    let grid: Vec<f64> = run.stats.exceedance.iter().filter(|r| r.quantity == q).map(|r| r.threshold).collect();
     [grid.len() / 4, grid.len() / 2, 3 * grid.len() / 4].iter().filter_map(|&i| grid.get(i).copied()).collect()
 }
 
@@ -75,6 +70,7 @@ fn fragility_panels(run: &McRun) -> Vec<Panel> {
         let limits = if explicit.is_empty() { limits.get(1).copied().into_iter().collect() } else { limits };
         for limit in limits {
             let bins: Vec<_> = run
+                .stats
                 .fragility
                 .iter()
                 .filter(|r| &r.quantity == q && r.threshold == limit && r.exceedance.probability.is_finite())
@@ -95,7 +91,7 @@ fn fragility_panels(run: &McRun) -> Vec<Panel> {
                     style: Style::Intervals,
                 },
             ];
-            let fit = run.fragility_fit.iter().find(|f| &f.quantity == q && f.threshold == limit);
+            let fit = run.stats.fragility_fit.iter().find(|f| &f.quantity == q && f.threshold == limit);
             if let (Some(f), Some(first), Some(last)) = (fit, bins.first(), bins.last()) {
                 let (a, b) = (first.speed_low_kmh.max(1e-3), last.speed_high_kmh);
                 let grid: Vec<f64> = (0..=120).map(|i| a + (b - a) * i as f64 / 120.0).collect();
@@ -138,20 +134,9 @@ fn histogram_panels(run: &McRun) -> Vec<Panel> {
         .iter()
         .filter_map(|(name, desc)| {
             let (k, label) = force_axis(name, max_abs(run, name));
-            let v: Vec<f64> = run.cases.f64_column(name)?.iter().map(|x| x * k).collect();
-            let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
-            let bins = 24;
-            let width = if hi > lo { (hi - lo) / bins as f64 } else { 1.0 };
-            let mut counts = vec![0u64; bins];
-            for x in &v {
-                counts[(((x - lo) / width) as usize).min(bins - 1)] += 1;
-            }
-            let mut points = Vec::new();
-            for (i, c) in counts.iter().enumerate() {
-                let f = *c as f64 / (v.len() as f64 * width);
-                points.push((lo + i as f64 * width, f));
-                points.push((lo + (i + 1) as f64 * width, f));
-            }
+            let h = run.stats.histograms.iter().find(|h| &h.name == name)?;
+            // Density in the axis unit: x scaled by k, density by 1/k.
+            let points = h.steps().into_iter().map(|(x, f)| (x * k, f / k)).collect();
             Some(Panel {
                 title: format!("{name}: {desc}"),
                 x_label: label,
@@ -170,12 +155,13 @@ fn write_fits(s: &mut String, run: &McRun) {
     let _ = writeln!(s, "\n## Fitted fragility functions\n");
     let _ = writeln!(
         s,
-        "P(quantity > threshold | v) = Φ(ln(v/θ)/β), fitted by maximum likelihood to the 0/1 outcome of every ok case against its impact speed v (Baker 2015, no binning); {:.0} % profile-likelihood intervals. `fragility_fit.parquet` holds the fit of every quantity and threshold that identifies one ({} fits); the band in `fragility.svg` is the envelope of the curves over the two intervals.\n",
+        "P(quantity > threshold | v) = Φ(ln(v/θ)/β), fitted by maximum likelihood to the 0/1 outcome of every ok case against its impact speed v (Baker 2015), the speeds rounded to the middle of their 0.01 km/h bin; {:.0} % profile-likelihood intervals. `fragility_fit.parquet` holds the fit of every quantity and threshold that identifies one ({} fits); the band in `fragility.svg` is the envelope of the curves over the two intervals.\n",
         100.0 * f.level,
-        run.fragility_fit.len()
+        run.stats.fragility_fit.len()
     );
     let _ = writeln!(s, "| quantity | threshold | θ (km/h) | θ interval | β | β interval | exceed / cases |\n|---|---|---|---|---|---|---|");
     for r in run
+        .stats
         .fragility_fit
         .iter()
         .filter(|r| f.quantities.iter().any(|(q, t)| q == &r.quantity && t.contains(&r.threshold)))
@@ -196,16 +182,16 @@ fn write_fits(s: &mut String, run: &McRun) {
             x.n
         );
     }
-    if run.fragility_unfitted.is_empty() {
+    if run.stats.fragility_unfitted.is_empty() {
         let _ = writeln!(s, "\nEvery quantity and threshold identifies a fragility.");
         return;
     }
     let _ = writeln!(
         s,
         "\nLeft out of `fragility_fit.parquet` ({} pairs), not identifiable from these cases:\n",
-        run.fragility_unfitted.len()
+        run.stats.fragility_unfitted.len()
     );
-    for u in &run.fragility_unfitted {
+    for u in &run.stats.fragility_unfitted {
         let _ = writeln!(s, "- `{}` > {}: {}", u.quantity, fmt_value(u.threshold), u.reason);
     }
 }
@@ -216,8 +202,8 @@ pub fn write_summary(dir: &Path, run: &McRun) -> Result<()> {
     write_svg(&dir.join("fragility.svg"), &fragility_panels(run), 2)?;
     write_svg(&dir.join("inputs.svg"), &histogram_panels(run), 2)?;
     let f = &run.facts;
-    let n = run.cases.rows();
-    let failed = run.exceedance.first().map_or(0, |r| r.n_failed);
+    let n = run.rows();
+    let failed = run.stats.exceedance.first().map_or(0, |r| r.n_failed);
     let mut s = String::new();
     // User-given text (title, file and parameter names) is escaped for Markdown.
     let md = crate::text::markdown;
@@ -275,7 +261,7 @@ pub fn write_summary(dir: &Path, run: &McRun) -> Result<()> {
         100.0 * f.level
     );
     for (q, explicit) in &f.quantities {
-        for r in run.exceedance.iter().filter(|r| &r.quantity == q) {
+        for r in run.stats.exceedance.iter().filter(|r| &r.quantity == q) {
             if explicit.is_empty() && !shown_limits(run, q, explicit).contains(&r.threshold) {
                 continue;
             }

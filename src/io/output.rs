@@ -190,14 +190,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 /// [`write_atomic`] without counting a step of the output test hook: for files that are not
 /// part of a run's outputs (its checkpoint).
 pub fn write_atomic_uncounted(path: &Path, bytes: &[u8]) -> Result<()> {
-    let target = resolve_output_file(path)?;
-    let dir = parent_of(&target);
-    std::fs::create_dir_all(dir).map_err(|e| output_error(path, e))?;
-    let name = file_name(&target);
-    for old in stale(dir, &format!(".{name}.tmp-")) {
-        let _ = std::fs::remove_file(old);
-    }
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    let (target, tmp) = temporary_for(path)?;
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
@@ -209,6 +202,81 @@ pub fn write_atomic_uncounted(path: &Path, bytes: &[u8]) -> Result<()> {
     }
     result.map_err(|e| output_error(path, e))?;
     Ok(())
+}
+
+/// Where a file for `path` lands (links followed) and the temporary sibling it is written to
+/// first; the temporaries of killed writers are removed.
+fn temporary_for(path: &Path) -> Result<(PathBuf, PathBuf)> {
+    let target = resolve_output_file(path)?;
+    let dir = parent_of(&target);
+    std::fs::create_dir_all(dir).map_err(|e| output_error(path, e))?;
+    let name = file_name(&target);
+    for old in stale(dir, &format!(".{name}.tmp-")) {
+        let _ = std::fs::remove_file(old);
+    }
+    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    Ok((target, tmp))
+}
+
+/// A file written in pieces, atomically: the bytes go to a temporary sibling (as in
+/// [`write_atomic`]) and [`AtomicFile::finish`] renames it into place; dropped unfinished, the
+/// temporary is removed. It keeps the digest of what it wrote ([`crate::digest::Fnv`]), so a file
+/// streamed out need not be read back to be recognised.
+#[derive(Debug)]
+pub struct AtomicFile {
+    given: PathBuf,
+    target: PathBuf,
+    tmp: PathBuf,
+    file: Option<std::io::BufWriter<std::fs::File>>,
+    digest: crate::digest::Fnv,
+}
+
+impl AtomicFile {
+    /// Opens the temporary file for `path`.
+    pub fn create(path: &Path) -> Result<AtomicFile> {
+        let (target, tmp) = temporary_for(path)?;
+        let file = std::fs::File::create(&tmp).map_err(|e| output_error(path, e))?;
+        Ok(AtomicFile {
+            given: path.to_path_buf(),
+            target,
+            tmp,
+            file: Some(std::io::BufWriter::with_capacity(1 << 20, file)),
+            digest: crate::digest::Fnv::new(),
+        })
+    }
+
+    /// Flushes, syncs and renames the file into place (one output step of the test hook);
+    /// returns the digest of its bytes.
+    pub fn finish(mut self) -> Result<String> {
+        let file = self.file.take().expect("open until finished");
+        let result = (|| {
+            let f = file.into_inner().map_err(|e| e.into_error())?;
+            f.sync_all()?;
+            std::fs::rename(&self.tmp, &self.target)
+        })();
+        result.map_err(|e| output_error(&self.given, e))?;
+        step_done();
+        Ok(self.digest.hex())
+    }
+}
+
+impl Write for AtomicFile {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let k = self.file.as_mut().expect("open until finished").write(buf)?;
+        self.digest.update(&buf[..k]);
+        Ok(k)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.file.as_mut().expect("open until finished").flush()
+    }
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        if self.file.take().is_some() {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
 }
 
 /// A run's output folder being written: files go into [`OutputDir::path`], and

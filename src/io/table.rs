@@ -83,8 +83,8 @@ pub fn to_csv(t: &Table) -> String {
     s
 }
 
-/// Parquet bytes of a table (one row group, Snappy-compressed).
-pub fn to_parquet(t: &Table) -> Result<Vec<u8>, parquet::errors::ParquetError> {
+/// The Arrow schema of a table's columns (Float64, UInt64, Utf8; none nullable).
+fn schema_of(t: &Table) -> Arc<Schema> {
     let fields: Vec<Field> = t
         .names
         .iter()
@@ -98,6 +98,10 @@ pub fn to_parquet(t: &Table) -> Result<Vec<u8>, parquet::errors::ParquetError> {
             Field::new(n, ty, false)
         })
         .collect();
+    Arc::new(Schema::new(fields))
+}
+
+fn record_batch(schema: &Arc<Schema>, t: &Table) -> Result<RecordBatch, parquet::errors::ParquetError> {
     let arrays: Vec<ArrayRef> = t
         .columns
         .iter()
@@ -109,14 +113,49 @@ pub fn to_parquet(t: &Table) -> Result<Vec<u8>, parquet::errors::ParquetError> {
             }
         })
         .collect();
-    let schema = Arc::new(Schema::new(fields));
-    let batch = RecordBatch::try_new(schema.clone(), arrays)?;
-    let props = WriterProperties::builder().set_compression(Compression::SNAPPY).build();
-    let mut buf = Vec::new();
-    let mut w = ArrowWriter::try_new(&mut buf, schema, Some(props))?;
-    w.write(&batch)?;
-    w.close()?;
-    Ok(buf)
+    Ok(RecordBatch::try_new(schema.clone(), arrays)?)
+}
+
+/// A Parquet file written a row group at a time (Snappy-compressed), so that a table larger than
+/// memory can be streamed out: every [`ParquetSink::write_group`] is one row group.
+pub struct ParquetSink<W: std::io::Write + Send> {
+    schema: Arc<Schema>,
+    names: Vec<String>,
+    writer: ArrowWriter<W>,
+}
+
+impl<W: std::io::Write + Send> ParquetSink<W> {
+    /// A file with the columns (names and types) of `template`, which need hold no rows.
+    pub fn new(out: W, template: &Table) -> Result<Self, parquet::errors::ParquetError> {
+        let schema = schema_of(template);
+        let props = WriterProperties::builder().set_compression(Compression::SNAPPY).build();
+        let writer = ArrowWriter::try_new(out, schema.clone(), Some(props))?;
+        Ok(ParquetSink { schema, names: template.names.clone(), writer })
+    }
+
+    /// Writes `t` (the template's columns) as one row group.
+    pub fn write_group(&mut self, t: &Table) -> Result<(), parquet::errors::ParquetError> {
+        if t.names != self.names {
+            return Err(parquet::errors::ParquetError::General("a row group with other columns".into()));
+        }
+        if t.rows() == 0 {
+            return Ok(());
+        }
+        self.writer.write(&record_batch(&self.schema, t)?)?;
+        self.writer.flush()
+    }
+
+    /// Writes the footer and hands back the output.
+    pub fn finish(self) -> Result<W, parquet::errors::ParquetError> {
+        self.writer.into_inner()
+    }
+}
+
+/// Parquet bytes of a table (one row group, Snappy-compressed).
+pub fn to_parquet(t: &Table) -> Result<Vec<u8>, parquet::errors::ParquetError> {
+    let mut sink = ParquetSink::new(Vec::new(), t)?;
+    sink.write_group(t)?;
+    sink.finish()
 }
 
 /// Writes a table as Parquet (`.parquet`) or CSV (anything else), atomically.
@@ -157,67 +196,129 @@ pub fn outputs_table(
 /// Reads a Parquet file written by [`write_table`] back (Float64, UInt64 and Utf8 columns; other
 /// numeric columns as Float64), a regular file of at most 1 GiB.
 pub fn read_parquet(path: &Path) -> Result<Table> {
-    use arrow::array::Array;
-    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
-    let fail = |reason: String| Error::Output { path: path.to_path_buf(), reason };
-    let f = crate::limits::open_file(path, crate::limits::CASE_TABLE_MAX_BYTES)
-        .map_err(|problem| crate::error::InputError::File { file: path.display().to_string(), problem })?;
-    let parquet = |source| Error::Parquet { path: path.to_path_buf(), source };
-    let reader = ParquetRecordBatchReaderBuilder::try_new(f).map_err(parquet)?;
-    let names: Vec<String> = reader.schema().fields().iter().map(|f| f.name().clone()).collect();
-    // A table of no rows has no batches: its columns take their type from the schema.
-    let empty: Vec<Column> = reader
-        .schema()
-        .fields()
-        .iter()
-        .map(|f| match f.data_type() {
-            DataType::UInt64 => Column::U64(Vec::new()),
-            DataType::Utf8 => Column::Str(Vec::new()),
-            _ => Column::F64(Vec::new()),
-        })
-        .collect();
-    let mut t = Table::default();
-    let mut columns: Vec<Option<Column>> = vec![None; names.len()];
-    for batch in reader.build().map_err(parquet)? {
-        let batch = batch.map_err(|e| Error::Parquet { path: path.to_path_buf(), source: e.into() })?;
-        for (c, col) in batch.columns().iter().enumerate() {
-            let any = col.as_any();
-            let part = if let Some(a) = any.downcast_ref::<Float64Array>() {
-                Column::F64(a.values().to_vec())
-            } else if let Some(a) = any.downcast_ref::<UInt64Array>() {
-                Column::U64(a.values().to_vec())
-            } else if let Some(a) = any.downcast_ref::<StringArray>() {
-                Column::Str((0..a.len()).map(|i| a.value(i).to_string()).collect())
-            } else if let Some(v) = super::case_file::numeric_values(col.as_ref()) {
-                Column::F64(v)
-            } else {
-                return Err(fail(format!("column `{}` has unsupported type {}", names[c], col.data_type())));
-            };
-            columns[c] = Some(match (columns[c].take(), part) {
-                (None, p) => p,
-                (Some(Column::F64(mut a)), Column::F64(b)) => {
-                    a.extend(b);
-                    Column::F64(a)
-                }
-                (Some(Column::U64(mut a)), Column::U64(b)) => {
-                    a.extend(b);
-                    Column::U64(a)
-                }
-                (Some(Column::Str(mut a)), Column::Str(b)) => {
-                    a.extend(b);
-                    Column::Str(a)
-                }
-                _ => return Err(fail(format!("column `{}` changes type between row groups", names[c]))),
-            });
+    let groups = ParquetGroups::open(path, crate::limits::CASE_TABLE_MAX_BYTES)?;
+    let mut t = groups.template();
+    groups.for_each(|g| t.append(g).map_err(|reason| Error::Output { path: path.to_path_buf(), reason }))?;
+    Ok(t)
+}
+
+/// Most cells (rows × columns) of one row group that [`ParquetGroups`] decodes: what a streamed
+/// read holds in memory at once.
+pub const GROUP_MAX_CELLS: u64 = crate::limits::CASE_TABLE_MAX_CELLS;
+
+/// A Parquet file read one row group at a time, so that memory is bounded by its largest row
+/// group (at most [`GROUP_MAX_CELLS`]), not by the file.
+pub struct ParquetGroups {
+    path: std::path::PathBuf,
+    file: std::fs::File,
+    meta: parquet::arrow::arrow_reader::ArrowReaderMetadata,
+}
+
+impl ParquetGroups {
+    /// Opens a regular file of at most `max_bytes` and reads its footer; refuses a row group of
+    /// more than [`GROUP_MAX_CELLS`] cells.
+    pub fn open(path: &Path, max_bytes: u64) -> Result<ParquetGroups> {
+        use parquet::arrow::arrow_reader::{ArrowReaderMetadata, ArrowReaderOptions};
+        let file = crate::limits::open_file(path, max_bytes)
+            .map_err(|problem| crate::error::InputError::File { file: path.display().to_string(), problem })?;
+        let meta = ArrowReaderMetadata::load(&file, ArrowReaderOptions::new())
+            .map_err(|source| Error::Parquet { path: path.to_path_buf(), source })?;
+        let columns = meta.schema().fields().len() as u64;
+        for g in meta.metadata().row_groups() {
+            if (g.num_rows().max(0) as u64).saturating_mul(columns) > GROUP_MAX_CELLS {
+                return Err(Error::Output {
+                    path: path.to_path_buf(),
+                    reason: format!(
+                        "a row group of {} rows × {columns} columns is more than the {GROUP_MAX_CELLS} cells read at once",
+                        g.num_rows()
+                    ),
+                });
+            }
         }
+        Ok(ParquetGroups { path: path.to_path_buf(), file, meta })
     }
-    for ((n, c), e) in names.into_iter().zip(columns).zip(empty) {
-        t.push(n, c.unwrap_or(e));
+
+    /// Rows in the file, from its footer.
+    pub fn rows(&self) -> u64 {
+        self.meta.metadata().row_groups().iter().map(|g| g.num_rows().max(0) as u64).sum()
+    }
+
+    /// A table of the file's columns with no rows (their types from the schema).
+    pub fn template(&self) -> Table {
+        let mut t = Table::default();
+        for f in self.meta.schema().fields() {
+            let c = match f.data_type() {
+                DataType::UInt64 => Column::U64(Vec::new()),
+                DataType::Utf8 => Column::Str(Vec::new()),
+                _ => Column::F64(Vec::new()),
+            };
+            t.push(f.name().clone(), c);
+        }
+        t
+    }
+
+    /// Calls `f` with each row group in file order, as a table.
+    pub fn for_each(&self, mut f: impl FnMut(Table) -> Result<()>) -> Result<()> {
+        use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+        let path = &self.path;
+        let parquet = |source| Error::Parquet { path: path.to_path_buf(), source };
+        for (i, g) in self.meta.metadata().row_groups().iter().enumerate() {
+            let file = self.file.try_clone().map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
+            let reader = ParquetRecordBatchReaderBuilder::new_with_metadata(file, self.meta.clone())
+                .with_row_groups(vec![i])
+                .with_batch_size((g.num_rows().max(1) as usize).min(1 << 20))
+                .build()
+                .map_err(parquet)?;
+            let mut t = self.template();
+            for batch in reader {
+                let batch = batch.map_err(|e| parquet(e.into()))?;
+                t.append(batch_table(path, &t.names, &batch)?)
+                    .map_err(|reason| Error::Output { path: path.to_path_buf(), reason })?;
+            }
+            f(t)?;
+        }
+        Ok(())
+    }
+}
+
+/// One record batch as a table with columns `names`.
+fn batch_table(path: &Path, names: &[String], batch: &RecordBatch) -> Result<Table> {
+    use arrow::array::Array;
+    let fail = |reason: String| Error::Output { path: path.to_path_buf(), reason };
+    let mut t = Table::default();
+    for (c, col) in batch.columns().iter().enumerate() {
+        let any = col.as_any();
+        let part = if let Some(a) = any.downcast_ref::<Float64Array>() {
+            Column::F64(a.values().to_vec())
+        } else if let Some(a) = any.downcast_ref::<UInt64Array>() {
+            Column::U64(a.values().to_vec())
+        } else if let Some(a) = any.downcast_ref::<StringArray>() {
+            Column::Str((0..a.len()).map(|i| a.value(i).to_string()).collect())
+        } else if let Some(v) = super::case_file::numeric_values(col.as_ref()) {
+            Column::F64(v)
+        } else {
+            return Err(fail(format!("column `{}` has unsupported type {}", names[c], col.data_type())));
+        };
+        t.push(names[c].clone(), part);
     }
     Ok(t)
 }
 
 impl Table {
+    /// Rows `range` of the table, as a table of its own.
+    pub fn slice(&self, range: std::ops::Range<usize>) -> Table {
+        let mut t = Table::default();
+        for (n, c) in self.names.iter().zip(&self.columns) {
+            let part = match c {
+                Column::F64(v) => Column::F64(v[range.clone()].to_vec()),
+                Column::U64(v) => Column::U64(v[range.clone()].to_vec()),
+                Column::Str(v) => Column::Str(v[range.clone()].to_vec()),
+            };
+            t.push(n.clone(), part);
+        }
+        t
+    }
+
     /// Appends the rows of `other`, which must have the same columns of the same types.
     pub fn append(&mut self, other: Table) -> std::result::Result<(), String> {
         if self.names != other.names {

@@ -44,14 +44,31 @@ pub struct FragilityRow {
     pub exceedance: ExceedanceRow,
 }
 
+impl ExceedanceRow {
+    /// The row of `n` cases, `n_failed` of them not ok and `exceed_count` ok ones above
+    /// `threshold`: the estimate over the ok cases and its Clopper–Pearson interval at `level`.
+    pub fn from_counts(quantity: &str, threshold: f64, n: u64, n_failed: u64, exceed_count: u64, level: f64) -> Self {
+        let n_ok = n - n_failed;
+        let probability = if n_ok > 0 { exceed_count as f64 / n_ok as f64 } else { f64::NAN };
+        let (ci_low, ci_high) = clopper_pearson(exceed_count, n_ok, level);
+        ExceedanceRow {
+            quantity: quantity.to_string(),
+            threshold,
+            n,
+            n_failed,
+            exceed_count,
+            probability,
+            ci_low,
+            ci_high,
+        }
+    }
+}
+
 fn row(quantity: &str, threshold: f64, values: &[f64], ok: &[bool], level: f64) -> ExceedanceRow {
     let n = values.len() as u64;
     let n_failed = ok.iter().filter(|o| !**o).count() as u64;
     let exceed_count = values.iter().zip(ok).filter(|(v, o)| **o && **v > threshold).count() as u64;
-    let n_ok = n - n_failed;
-    let probability = if n_ok > 0 { exceed_count as f64 / n_ok as f64 } else { f64::NAN };
-    let (ci_low, ci_high) = clopper_pearson(exceed_count, n_ok, level);
-    ExceedanceRow { quantity: quantity.to_string(), threshold, n, n_failed, exceed_count, probability, ci_low, ci_high }
+    ExceedanceRow::from_counts(quantity, threshold, n, n_failed, exceed_count, level)
 }
 
 /// Exceedance rows of one quantity at each threshold.
@@ -103,6 +120,34 @@ pub struct SurvivalPoint {
     pub probability: f64,
     pub ci_low: f64,
     pub ci_high: f64,
+}
+
+/// The empirical survival function of `n` ok cases from streamed counts: `grid` holds values `y`
+/// with the number of ok cases above each, and `top` the largest ok values themselves (in any
+/// order). Every distinct value of `top` gets its exact point (each value above it is in `top`
+/// too), so the tail is drawn case by case; the grid spans the body. Sorted by value, each point
+/// with its Clopper–Pearson interval at `level`. Empty when `n` is 0.
+pub fn survival_from_counts(n: u64, grid: &[(f64, u64)], top: &[f64], level: f64) -> Vec<SurvivalPoint> {
+    if n == 0 {
+        return Vec::new();
+    }
+    let mut top: Vec<f64> = top.to_vec();
+    top.sort_by(f64::total_cmp);
+    let mut steps: Vec<(f64, u64)> = grid.to_vec();
+    for (i, &x) in top.iter().enumerate() {
+        if top.get(i + 1) != Some(&x) {
+            steps.push((x, (top.len() - 1 - i) as u64));
+        }
+    }
+    steps.sort_by(|a, b| a.0.total_cmp(&b.0));
+    steps.dedup_by(|a, b| a.0 == b.0);
+    steps
+        .into_iter()
+        .map(|(value, k)| {
+            let (ci_low, ci_high) = clopper_pearson(k, n, level);
+            SurvivalPoint { value, exceed_count: k, probability: k as f64 / n as f64, ci_low, ci_high }
+        })
+        .collect()
 }
 
 /// The empirical survival function of the ok cases' `values`, from every case: one point at each
@@ -158,6 +203,22 @@ mod tests {
         let got: Vec<(f64, u64)> = c.iter().map(|p| (p.value, p.exceed_count)).collect();
         assert_eq!(got, [(0.1, 3), (0.2, 1), (0.3, 0)]);
         assert!((c[0].probability - 0.75).abs() < 1e-15 && c[2].probability == 0.0 && c[2].ci_low == 0.0);
+    }
+
+    #[test]
+    fn survival_from_counts_matches_every_case() {
+        // 0.1 ×1, 0.2 ×2, 0.3, 0.5 ×2, 0.9: the two largest values kept, a grid at 0.15 and 0.4.
+        let v = [0.5, 0.1, 0.2, 0.9, 0.2, 0.3, 0.5];
+        let n = v.len() as u64;
+        let above = |y: f64| v.iter().filter(|x| **x > y).count() as u64;
+        let grid = [(0.15, above(0.15)), (0.4, above(0.4))];
+        let c = survival_from_counts(n, &grid, &[0.9, 0.5, 0.5], 0.95);
+        let got: Vec<(f64, u64)> = c.iter().map(|p| (p.value, p.exceed_count)).collect();
+        assert_eq!(got, [(0.15, 6), (0.4, 3), (0.5, 1), (0.9, 0)]);
+        for p in &c {
+            assert_eq!(p.exceed_count, above(p.value), "exact at {}", p.value);
+        }
+        assert!(survival_from_counts(0, &grid, &[], 0.95).is_empty());
     }
 
     #[test]

@@ -1,7 +1,9 @@
 //! Lognormal fragility function fitted by maximum likelihood to per-case 0/1 outcomes.
 //!
 //! What flows through: for every simulated impact case its impact speed (km/h, > 0) and whether the
-//! response exceeded its limit come in, unbinned; out goes the fragility P(exceed | v) = Φ(ln(v/θ)/β)
+//! response exceeded its limit come in, one case at a time ([`fit_fragility`]) or as counts of the
+//! cases at each speed ([`fit_grouped`], the same likelihood with cases at equal speeds summed:
+//! how a run too large to hold case by case fits speeds rounded to a fine grid); out goes the fragility P(exceed | v) = Φ(ln(v/θ)/β)
 //! as the median θ (km/h) and the logarithmic standard deviation β (dimensionless), each with a
 //! profile-likelihood interval, or the reason why the data cannot identify it. No IO.
 //!
@@ -127,19 +129,32 @@ struct Sums {
     info: [f64; 3], // I_αα, I_αb, I_bb
 }
 
-/// Cases with the covariate centred: x_i = ln v_i − x̄.
+/// The cases at one impact speed: how many exceeded the limit and how many did not.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpeedGroup {
+    pub speed_kmh: f64,
+    pub exceeded: u64,
+    pub not_exceeded: u64,
+}
+
+/// Groups with the covariate centred: x_g = ln v_g − x̄, with `k1` cases exceeding and `k0` not
+/// (one case per group: exactly the per-case sums, since `1·a + 0·b = a` in floating point).
 struct Cases {
     x: Vec<f64>,
-    y: Vec<bool>,
+    k1: Vec<f64>,
+    k0: Vec<f64>,
+    /// Cases in all (for the b → 0 boundary of the θ profile).
+    n: usize,
 }
 
 impl Cases {
     fn sums(&self, alpha: f64, b: f64) -> Sums {
         let mut s = Sums { ll: 0.0, g: [0.0; 2], info: [0.0; 3] };
-        for (&x, &y) in self.x.iter().zip(&self.y) {
+        for ((&x, &k1), &k0) in self.x.iter().zip(&self.k1).zip(&self.k0) {
             let [ln_up, ln_down, h_up, h_down] = tails(alpha + b * x);
-            let (ll, score) = if y { (ln_up, h_up) } else { (ln_down, -h_down) };
-            let w = h_up * h_down; // φ²/(Φ(η)Φ(−η)), the probit IRLS weight
+            let ll = k1 * ln_up + k0 * ln_down;
+            let score = k1 * h_up - k0 * h_down;
+            let w = (k1 + k0) * h_up * h_down; // φ²/(Φ(η)Φ(−η)), the probit IRLS weight
             s.ll += ll;
             s.g[0] += score;
             s.g[1] += score * x;
@@ -206,7 +221,7 @@ impl Cases {
             let Some((h, next)) = ascend(cur.ll, |h| at(b + h * d)) else { break };
             (b, cur) = (b + h * d, next);
         }
-        (if b > 0.0 { cur.ll } else { self.x.len() as f64 * 0.5f64.ln() }, b)
+        (if b > 0.0 { cur.ll } else { self.n as f64 * 0.5f64.ln() }, b)
     }
 }
 
@@ -270,18 +285,15 @@ fn illinois(f: &mut impl FnMut(f64) -> f64, (mut a, mut fa): (f64, f64), (mut b,
 }
 
 /// Checks the input and returns the reason it cannot identify a fragility, if any.
-fn check(speed_kmh: &[f64], exceeded: &[bool], level: f64) -> Result<(), Unidentifiable> {
-    if speed_kmh.len() != exceeded.len() {
-        return Err(Unidentifiable::LengthMismatch { speeds: speed_kmh.len(), outcomes: exceeded.len() });
-    }
+fn check(groups: &[SpeedGroup], level: f64) -> Result<(), Unidentifiable> {
     if !(level > 0.0 && level < 1.0) {
         return Err(Unidentifiable::InvalidLevel { level });
     }
-    if let Some((index, &v)) = speed_kmh.iter().enumerate().find(|(_, v)| !(v.is_finite() && **v > 0.0)) {
-        return Err(Unidentifiable::InvalidSpeed { index, speed_kmh: v });
+    if let Some((index, g)) = groups.iter().enumerate().find(|(_, g)| !(g.speed_kmh.is_finite() && g.speed_kmh > 0.0)) {
+        return Err(Unidentifiable::InvalidSpeed { index, speed_kmh: g.speed_kmh });
     }
-    let n = speed_kmh.len();
-    let n_exceed = exceeded.iter().filter(|&&e| e).count();
+    let n = groups.iter().map(|g| g.exceeded + g.not_exceeded).sum::<u64>() as usize;
+    let n_exceed = groups.iter().map(|g| g.exceeded).sum::<u64>() as usize;
     if n_exceed == 0 {
         return Err(Unidentifiable::NoExceedance { n });
     }
@@ -291,12 +303,17 @@ fn check(speed_kmh: &[f64], exceeded: &[bool], level: f64) -> Result<(), Unident
     if n < MIN_CASES {
         return Err(Unidentifiable::TooFewCases { n, min: MIN_CASES });
     }
-    if speed_kmh.iter().all(|&v| v == speed_kmh[0]) {
-        return Err(Unidentifiable::NoSpeedSpread { speed_kmh: speed_kmh[0] });
+    if groups.iter().all(|g| g.speed_kmh == groups[0].speed_kmh) {
+        return Err(Unidentifiable::NoSpeedSpread { speed_kmh: groups[0].speed_kmh });
     }
-    let pick = |want: bool| speed_kmh.iter().zip(exceeded).filter(move |(_, &e)| e == want).map(|(&v, _)| v);
-    let (min_1, max_1) = pick(true).fold((f64::INFINITY, 0.0_f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
-    let (min_0, max_0) = pick(false).fold((f64::INFINITY, 0.0_f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    let range = |pick: fn(&SpeedGroup) -> bool| {
+        groups
+            .iter()
+            .filter(|g| pick(g))
+            .fold((f64::INFINITY, 0.0_f64), |(lo, hi), g| (lo.min(g.speed_kmh), hi.max(g.speed_kmh)))
+    };
+    let (min_1, max_1) = range(|g| g.exceeded > 0);
+    let (min_0, max_0) = range(|g| g.not_exceeded > 0);
     if max_0 <= min_1 {
         return Err(Unidentifiable::Separated { max_not_exceeded_kmh: max_0, min_exceeded_kmh: min_1 });
     }
@@ -309,12 +326,33 @@ fn check(speed_kmh: &[f64], exceeded: &[bool], level: f64) -> Result<(), Unident
 /// Fits P(exceed | v) = Φ(ln(v/θ)/β) to per-case speeds (km/h) and outcomes by maximum likelihood,
 /// with profile-likelihood intervals at confidence `level` (e.g. 0.95). See the module doc.
 pub fn fit_fragility(speed_kmh: &[f64], exceeded: &[bool], level: f64) -> Result<FragilityFit, Unidentifiable> {
-    check(speed_kmh, exceeded, level)?;
-    let n = speed_kmh.len();
-    let n_exceed = exceeded.iter().filter(|&&e| e).count();
-    let ln_v: Vec<f64> = speed_kmh.iter().map(|v| v.ln()).collect();
-    let x_mean = ln_v.iter().sum::<f64>() / n as f64;
-    let cases = Cases { x: ln_v.iter().map(|x| x - x_mean).collect(), y: exceeded.to_vec() };
+    if speed_kmh.len() != exceeded.len() {
+        return Err(Unidentifiable::LengthMismatch { speeds: speed_kmh.len(), outcomes: exceeded.len() });
+    }
+    let groups: Vec<SpeedGroup> = speed_kmh
+        .iter()
+        .zip(exceeded)
+        .map(|(&v, &e)| SpeedGroup { speed_kmh: v, exceeded: e as u64, not_exceeded: !e as u64 })
+        .collect();
+    fit_grouped(&groups, level)
+}
+
+/// [`fit_fragility`] on counts of cases at each speed (groups without cases are ignored): the
+/// binomial likelihood Σ_g k1_g ln Φ(η_g) + k0_g ln Φ(−η_g).
+pub fn fit_grouped(groups: &[SpeedGroup], level: f64) -> Result<FragilityFit, Unidentifiable> {
+    let groups: Vec<SpeedGroup> = groups.iter().filter(|g| g.exceeded + g.not_exceeded > 0).copied().collect();
+    check(&groups, level)?;
+    let weight = |g: &SpeedGroup| (g.exceeded + g.not_exceeded) as f64;
+    let n = groups.iter().map(|g| g.exceeded + g.not_exceeded).sum::<u64>() as usize;
+    let n_exceed = groups.iter().map(|g| g.exceeded).sum::<u64>() as usize;
+    let ln_v: Vec<f64> = groups.iter().map(|g| g.speed_kmh.ln()).collect();
+    let x_mean = ln_v.iter().zip(&groups).map(|(x, g)| weight(g) * x).sum::<f64>() / n as f64;
+    let cases = Cases {
+        x: ln_v.iter().map(|x| x - x_mean).collect(),
+        k1: groups.iter().map(|g| g.exceeded as f64).collect(),
+        k0: groups.iter().map(|g| g.not_exceeded as f64).collect(),
+        n,
+    };
     let p_bar = n_exceed as f64 / n as f64;
     let (alpha, b, at_mle) = cases.mle(p_bar).ok_or(Unidentifiable::NoConvergence)?;
     if b <= 0.0 {

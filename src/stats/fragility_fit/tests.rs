@@ -229,3 +229,44 @@ fn unidentifiable_data_are_reported() {
     assert!(matches!(fit_fragility(&v, &y, 1.0).unwrap_err(), Unidentifiable::InvalidLevel { .. }));
     assert!(fit_fragility(&v, &y, 0.95).is_ok());
 }
+
+#[test]
+fn grouped_counts_give_the_per_case_fit() {
+    // Speeds rounded to 0.01 km/h: the fit on counts per speed is the fit on the cases (up to the
+    // order of the sums), and rounding the speeds moves θ and β far less than their intervals.
+    let (v, y) = synthetic(2000, 7, THETA_KMH, BETA);
+    let rounded: Vec<f64> = v.iter().map(|s| (s / 0.01).floor() * 0.01 + 0.005).collect();
+    let mut groups: Vec<SpeedGroup> = Vec::new();
+    let mut order: Vec<usize> = (0..v.len()).collect();
+    order.sort_by(|&a, &b| rounded[a].total_cmp(&rounded[b]));
+    for i in order {
+        match groups.last_mut() {
+            Some(g) if g.speed_kmh == rounded[i] => {
+                g.exceeded += y[i] as u64;
+                g.not_exceeded += !y[i] as u64;
+            }
+            _ => groups.push(SpeedGroup { speed_kmh: rounded[i], exceeded: y[i] as u64, not_exceeded: !y[i] as u64 }),
+        }
+    }
+    assert!(groups.len() < v.len(), "some speeds share a bin");
+    let per_case = fit_fragility(&rounded, &y, 0.95).unwrap();
+    let grouped = fit_grouped(&groups, 0.95).unwrap();
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(1.0);
+    assert!(close(per_case.median_kmh, grouped.median_kmh) && close(per_case.beta, grouped.beta));
+    assert!(close(per_case.median_low_kmh, grouped.median_low_kmh) && close(per_case.beta_high, grouped.beta_high));
+    assert_eq!((grouped.n, grouped.n_exceed), (per_case.n, per_case.n_exceed));
+    let exact = fit_fragility(&v, &y, 0.95).unwrap();
+    assert!((exact.median_kmh - grouped.median_kmh).abs() < 0.01 * (exact.median_high_kmh - exact.median_low_kmh));
+    assert!((exact.beta - grouped.beta).abs() < 0.01 * (exact.beta_high - exact.beta_low));
+    // One case per group is the per-case fit bit for bit.
+    let singles: Vec<SpeedGroup> = v
+        .iter()
+        .zip(&y)
+        .map(|(&s, &e)| SpeedGroup { speed_kmh: s, exceeded: e as u64, not_exceeded: !e as u64 })
+        .collect();
+    assert_eq!(fit_grouped(&singles, 0.95).unwrap(), exact);
+    // Empty groups change nothing.
+    let mut padded = singles.clone();
+    padded.insert(3, SpeedGroup { speed_kmh: 1.0, exceeded: 0, not_exceeded: 0 });
+    assert_eq!(fit_grouped(&padded, 0.95).unwrap(), exact);
+}
