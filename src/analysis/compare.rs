@@ -6,12 +6,14 @@
 //! peak restraint force of each lashing or blocking over the ok cases, and how often each
 //! breakable lashing broke), `comparison.svg` (the probabilities with their intervals against
 //! the threshold, one line per method) and `comparison.parquet` (the probability rows).
+//! A run's case table is read a row group at a time; only its peak restraint forces over the ok
+//! cases are held (for their quantiles).
 
 use super::mc::{exceedance_table, Flags, RunFacts};
 use super::pipeline::ok_rows;
 use crate::error::{Error, InputError, Result};
 use crate::io::plot::{write_svg, Panel, Series, Style};
-use crate::io::table::read_parquet;
+use crate::io::table::{read_parquet, ParquetGroups};
 use crate::io::{write_atomic, write_table, Column, Table};
 use crate::stats::ExceedanceRow;
 use std::fmt::Write;
@@ -81,36 +83,33 @@ pub fn read_method(dir: &Path, quantity: &str) -> Result<Method> {
         }
         .into());
     }
-    let cases = read_parquet(&dir.join("cases.parquet"))?;
-    let ok = ok_rows(&cases);
-    let peak_forces = cases
-        .names
+    // The case table a row group at a time: only the ok flags and the peak forces are kept.
+    let groups = ParquetGroups::open(&dir.join("cases.parquet"), u64::MAX)?;
+    let names: Vec<String> = groups.template().names.into_iter().filter(|n| n.starts_with("peak_force_")).collect();
+    let mut ok_forces: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
+    let (mut cases, mut not_ok, mut flags) = (0usize, 0usize, Flags::default());
+    groups.for_each(|t| {
+        let ok = ok_rows(&t);
+        cases += t.rows();
+        not_ok += ok.iter().filter(|o| !**o).count();
+        flags.add(Flags::of(&t));
+        for (name, v) in names.iter().zip(&mut ok_forces) {
+            let values = t.f64_column(name).unwrap_or_default();
+            v.extend(values.into_iter().zip(&ok).filter(|(_, o)| **o).map(|(x, _)| x));
+        }
+        Ok(())
+    })?;
+    let peak_forces = names
         .iter()
-        .filter(|n| n.starts_with("peak_force_"))
-        .map(|name| {
-            let mut v: Vec<f64> = cases
-                .f64_column(name)
-                .unwrap_or_default()
-                .into_iter()
-                .zip(&ok)
-                .filter(|(_, o)| **o)
-                .map(|(x, _)| x)
-                .collect();
+        .zip(ok_forces)
+        .map(|(name, mut v)| {
             v.sort_by(f64::total_cmp);
             let at = |p: f64| v.get(((v.len().max(1) - 1) as f64 * p).round() as usize).copied().unwrap_or(f64::NAN);
             let element = name.trim_start_matches("peak_force_").trim_end_matches("_n").to_string();
             (element, at(0.5), at(0.99), v.last().copied().unwrap_or(f64::NAN))
         })
         .collect();
-    Ok(Method {
-        dir: dir.display().to_string(),
-        title: facts.title,
-        cases: cases.rows(),
-        not_ok: ok.iter().filter(|o| !**o).count(),
-        flags: Flags::of(&cases),
-        rows,
-        peak_forces,
-    })
+    Ok(Method { dir: dir.display().to_string(), title: facts.title, cases, not_ok, flags, rows, peak_forces })
 }
 
 /// Writes `comparison.md`, `comparison.svg` and `comparison.parquet` into `out`.
