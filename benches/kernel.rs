@@ -55,8 +55,10 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(8));
     g.throughput(Throughput::Elements(steps2));
     for threads in [1, 2] {
-        let opts = BatchOptions::with_threads(Some(threads)).unwrap();
-        g.bench_function(format!("lanes_{threads}_threads"), |b| b.iter(|| black_box(eval(&s, &fit, &t2, &opts))));
+        for (name, compiled_shapes) in [("dynamic", false), ("fixed", true)] {
+            let opts = BatchOptions { compiled_shapes, ..BatchOptions::with_threads(Some(threads)).unwrap() };
+            g.bench_function(format!("{name}_{threads}_threads"), |b| b.iter(|| black_box(eval(&s, &fit, &t2, &opts))));
+        }
     }
     g.finish();
 

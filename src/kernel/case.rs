@@ -28,9 +28,10 @@
 //! [`ENERGY_FLOOR_J`] is unstable (so a case with no or almost no energy, a coupling at 0 or
 //! 1e-4 km/h, is ok when nothing in it goes wrong).
 
-use super::rk4::{finish_step, first_stage, Workspace};
+use super::rk4::{finish_step, first_stage, Step, Workspace};
 use crate::model::element::COEFFS;
 use crate::model::friction::capacity_n;
+use crate::model::shape::Shape;
 use crate::model::system::{mechanical_energy, Coupler, Params, Topology, FIRST_LADING, STRUCK_CAR};
 use crate::model::Lane;
 
@@ -117,9 +118,9 @@ impl Control<f64> {
     }
 }
 
-/// What the step loop tracks for each lane.
-#[derive(Debug, Clone)]
-pub struct Track<L> {
+/// What the step loop tracks for each lane, in the buffers of shape `S` (`Vec`s for a
+/// [`Topology`]).
+pub struct Track<L: Copy, S: Shape = Topology> {
     /// One of [`code`].
     pub status: L,
     /// Steps taken.
@@ -127,23 +128,23 @@ pub struct Track<L> {
     /// Consecutive steps the rest criterion has held.
     pub rest_steps: L,
     /// `max |x_i − x_c|` per lading (m).
-    pub max_slip_lading_m: Vec<L>,
+    pub max_slip_lading_m: S::Ladings<L>,
     /// `max (x_c − x_i)` per lading, starting at 0 (m): towards the impacted end.
-    pub max_towards_impact_m: Vec<L>,
+    pub max_towards_impact_m: S::Ladings<L>,
     /// `max (x_i − x_c)` per lading, starting at 0 (m): away from the impacted end.
-    pub max_away_from_impact_m: Vec<L>,
+    pub max_away_from_impact_m: S::Ladings<L>,
     /// `max |x_i − x_support|` per lading (m).
-    pub max_slip_on_support_m: Vec<L>,
+    pub max_slip_on_support_m: S::Ladings<L>,
     /// `max Δx` of one gear (m).
     pub max_gear_travel_m: L,
     /// `max |F_c|` (N).
     pub peak_coupler_force_n: L,
     /// `max |ẍ|` per body (m/s²).
-    pub peak_accel_m_s2: Vec<L>,
+    pub peak_accel_m_s2: S::Bodies<L>,
     /// `max |f|` per element (N).
-    pub peak_element_force_n: Vec<L>,
+    pub peak_element_force_n: S::Elements<L>,
     /// 1 once element `e` has broken, else 0.
-    pub broken: Vec<L>,
+    pub broken: S::Elements<L>,
     /// Energy held by elements when they broke (J).
     pub work_break_j: L,
     /// Mechanical energy at the start: kinetic plus stored (J).
@@ -160,23 +161,23 @@ pub struct Track<L> {
     pub collapsed: L,
 }
 
-impl<L: Lane> Track<L> {
-    pub fn new(topo: &Topology, p: &Params<L>, y0: &[L]) -> Self {
+impl<L: Lane, S: Shape> Track<L, S> {
+    #[inline(always)]
+    pub fn new(topo: &S, p: &Params<L, S>, y0: &[L]) -> Self {
         let z = L::splat(0.0);
-        let per_lading = vec![z; topo.n_ladings()];
         Track {
             status: L::splat(code::RUNNING),
             steps: z,
             rest_steps: z,
-            max_slip_lading_m: per_lading.clone(),
-            max_towards_impact_m: per_lading.clone(),
-            max_away_from_impact_m: per_lading.clone(),
-            max_slip_on_support_m: per_lading,
+            max_slip_lading_m: topo.ladings(z),
+            max_towards_impact_m: topo.ladings(z),
+            max_away_from_impact_m: topo.ladings(z),
+            max_slip_on_support_m: topo.ladings(z),
             max_gear_travel_m: z,
             peak_coupler_force_n: z,
-            peak_accel_m_s2: vec![z; topo.n_bodies()],
-            peak_element_force_n: vec![z; topo.n_elements()],
-            broken: vec![z; topo.n_elements()],
+            peak_accel_m_s2: topo.bodies(z),
+            peak_element_force_n: topo.elements(z),
+            broken: topo.elements(z),
             work_break_j: z,
             initial_energy_j: mechanical_energy(topo, p, y0),
             energy_residual_j: z,
@@ -184,6 +185,21 @@ impl<L: Lane> Track<L> {
             rest_time_s: z,
             rejected: z,
             collapsed: z,
+        }
+    }
+}
+
+impl<L: Copy, S: Shape> Clone for Track<L, S> {
+    fn clone(&self) -> Self {
+        Track {
+            max_slip_lading_m: self.max_slip_lading_m.clone(),
+            max_towards_impact_m: self.max_towards_impact_m.clone(),
+            max_away_from_impact_m: self.max_away_from_impact_m.clone(),
+            max_slip_on_support_m: self.max_slip_on_support_m.clone(),
+            peak_accel_m_s2: self.peak_accel_m_s2.clone(),
+            peak_element_force_n: self.peak_element_force_n.clone(),
+            broken: self.broken.clone(),
+            ..*self
         }
     }
 }
@@ -208,19 +224,20 @@ impl<L> Observer<L> for NoObserver {
 /// Runs every lane from `y` (initial state, advanced in place) until all have ended. `p` holds
 /// the parameters at the start; elements that break are switched off in `p` as the case runs.
 #[inline(always)]
-pub fn run<L: Lane, O: Observer<L>>(
-    topo: &Topology,
-    p: &mut Params<L>,
+pub fn run<L: Lane, S: Shape, O: Observer<L>>(
+    topo: &S,
+    p: &mut Params<L, S>,
     ctl: &Control<L>,
     y: &mut [L],
-    ws: &mut Workspace<L>,
-    track: &mut Track<L>,
+    ws: &mut Workspace<L, S>,
+    track: &mut Track<L, S>,
     observer: &mut O,
 ) {
     let zero = L::splat(0.0);
     let one = L::splat(1.0);
     let running_code = L::splat(code::RUNNING + 0.5);
-    let any_breakable = topo.elements.iter().any(|s| s.kind.can_break());
+    let any_breakable = topo.any_breakable();
+    let h = Step::new(ctl.step_s);
     let mut step = 0usize;
     loop {
         let running = track.status.le(running_code);
@@ -231,11 +248,11 @@ pub fn run<L: Lane, O: Observer<L>>(
             break_elements(topo, p, y, running, track);
         }
         let c = first_stage(topo, p, y, ws);
-        observe_extremes(topo, y, &ws.k1, &ws.element_force_n, &c, running, track);
+        observe_extremes(topo, y, ws.k1.as_ref(), ws.element_force_n.as_ref(), &c, running, track);
 
         // Stopping rule on y_n.
         let finite = all_finite(y);
-        let at_rest = rest_test(topo, p, y, &c, &ws.element_elastic_n, &mut ws.body_scratch);
+        let at_rest = rest_test(topo, p, y, &c, ws.element_elastic_n.as_ref(), ws.body_scratch.as_mut());
         track.rest_steps = L::select(at_rest, track.rest_steps + one, zero);
         let settled = ctl.settle_steps.le(track.rest_steps);
         let out_of_time = ctl.max_steps.le(track.steps);
@@ -246,11 +263,11 @@ pub fn run<L: Lane, O: Observer<L>>(
         track.status = L::select(running, status, track.status);
         let active = track.status.le(running_code);
 
-        observer.on_step(step, y, &ws.k1, &c, &ws.element_force_n);
+        observer.on_step(step, y, ws.k1.as_ref(), &c, ws.element_force_n.as_ref());
         if !L::any(active) {
             break;
         }
-        finish_step(topo, p, ctl.step_s, active, y, ws);
+        finish_step(topo, p, &h, active, y, ws);
         track.steps = L::select(active, track.steps + one, track.steps);
         step += 1;
     }
@@ -270,9 +287,9 @@ pub(crate) fn all_finite<L: Lane>(y: &[L]) -> L::Mask {
 /// The rest criterion of the module doc on `y` (with its coupler quantities and the elastic
 /// element forces of its evaluation); `body_scratch` holds one value per body.
 #[inline(always)]
-pub(crate) fn rest_test<L: Lane>(
-    topo: &Topology,
-    p: &Params<L>,
+pub(crate) fn rest_test<L: Lane, S: Shape>(
+    topo: &S,
+    p: &Params<L, S>,
     y: &[L],
     c: &Coupler<L>,
     element_elastic_n: &[L],
@@ -283,10 +300,10 @@ pub(crate) fn rest_test<L: Lane>(
     let rest_force = L::splat(REST_FORCE_N);
     let mut at_rest = L::and(c.travel_m.le(zero), c.closing_speed_m_s.le(zero));
     body_scratch.fill(zero);
-    for (e, slot) in topo.elements.iter().enumerate() {
+    for (e, &el) in element_elastic_n.iter().enumerate() {
+        let slot = topo.joint(e);
         let dv = y[topo.v(slot.anchor)] - y[topo.v(slot.body)];
         at_rest = L::and(at_rest, dv.abs().le(rest_speed));
-        let el = element_elastic_n[e];
         body_scratch[slot.body] = body_scratch[slot.body] + el;
         body_scratch[slot.anchor] = body_scratch[slot.anchor] - el;
     }
@@ -299,7 +316,13 @@ pub(crate) fn rest_test<L: Lane>(
 
 /// The energy residual at the end, and status unstable where it is over tolerance.
 #[inline(always)]
-pub(crate) fn close_energy<L: Lane>(topo: &Topology, p: &Params<L>, ctl: &Control<L>, y: &[L], track: &mut Track<L>) {
+pub(crate) fn close_energy<L: Lane, S: Shape>(
+    topo: &S,
+    p: &Params<L, S>,
+    ctl: &Control<L>,
+    y: &[L],
+    track: &mut Track<L, S>,
+) {
     let mut absorbed = mechanical_energy(topo, p, y);
     absorbed = absorbed + y[topo.w_gear()] + y[topo.w_friction()] + y[topo.w_damping()] + track.work_break_j;
     track.energy_residual_j = track.initial_energy_j - absorbed;
@@ -322,14 +345,15 @@ impl<L: Lane> LtAbs for L {
 
 /// Breaks, in the running lanes, every breakable element that carries its breaking load in `y`.
 #[inline(always)]
-pub(crate) fn break_elements<L: Lane>(
-    topo: &Topology,
-    p: &mut Params<L>,
+pub(crate) fn break_elements<L: Lane, S: Shape>(
+    topo: &S,
+    p: &mut Params<L, S>,
     y: &[L],
     running: L::Mask,
-    track: &mut Track<L>,
+    track: &mut Track<L, S>,
 ) {
-    for (e, slot) in topo.elements.iter().enumerate() {
+    for e in 0..topo.n_elements() {
+        let slot = topo.joint(e);
         if !slot.kind.can_break() {
             continue;
         }
@@ -357,17 +381,18 @@ pub(crate) fn break_elements<L: Lane>(
 /// Updates the running extremes with a state and its derivative evaluation (RK4: a step's start
 /// and its `K1`).
 #[inline(always)]
-pub(crate) fn observe_extremes<L: Lane>(
-    topo: &Topology,
+pub(crate) fn observe_extremes<L: Lane, S: Shape>(
+    topo: &S,
     y: &[L],
     dydt: &[L],
     element_force_n: &[L],
     c: &Coupler<L>,
     running: L::Mask,
-    track: &mut Track<L>,
+    track: &mut Track<L, S>,
 ) {
     let xc = y[topo.x(STRUCK_CAR)];
-    for (j, &s) in topo.support.iter().enumerate() {
+    for j in 0..topo.n_ladings() {
+        let s = topo.support(j);
         let rel = y[topo.x(FIRST_LADING + j)] - xc;
         track.max_slip_lading_m[j] = keep_max(running, track.max_slip_lading_m[j], rel.abs());
         track.max_towards_impact_m[j] = keep_max(running, track.max_towards_impact_m[j], -rel);

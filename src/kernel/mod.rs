@@ -15,6 +15,7 @@ pub mod outputs;
 pub mod rk4;
 pub mod rosenbrock;
 pub mod setup;
+pub mod shapes;
 
 pub use batch::{evaluate, BatchOptions, Isa, Kernel, LANES};
 pub use case::{run, Control, Method, NoObserver, Observer, Track};

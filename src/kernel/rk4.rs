@@ -5,45 +5,63 @@
 //! whose mask is set (the others are left bit-for-bit as they were), and the coupler quantities at
 //! the start of the step (stage `K1`). The step allocates nothing.
 
+use crate::model::shape::Shape;
 use crate::model::system::{derivatives, Coupler, Params, Topology};
 use crate::model::Lane;
 
-/// Stage buffers for [`first_stage`] and [`finish_step`], sized once for a topology.
-#[derive(Debug, Clone)]
-pub struct Workspace<L> {
-    pub k1: Vec<L>,
-    pub k2: Vec<L>,
-    pub k3: Vec<L>,
-    pub k4: Vec<L>,
-    pub stage: Vec<L>,
+/// Stage buffers for [`first_stage`] and [`finish_step`], sized once for a shape (`Vec`s for a
+/// [`Topology`], arrays for a fixed shape).
+pub struct Workspace<L: Copy, S: Shape = Topology> {
+    pub k1: S::State<L>,
+    pub k2: S::State<L>,
+    pub k3: S::State<L>,
+    pub k4: S::State<L>,
+    pub stage: S::State<L>,
     /// Element forces of the `K1` evaluation, one per element (N).
-    pub element_force_n: Vec<L>,
+    pub element_force_n: S::Elements<L>,
     /// The elastic part of each element force of the `K1` evaluation (N).
-    pub element_elastic_n: Vec<L>,
+    pub element_elastic_n: S::Elements<L>,
     /// Scratch element forces of the later stages.
-    pub scratch_force_n: Vec<L>,
+    pub scratch_force_n: S::Elements<L>,
     /// Scratch elastic forces of the later stages.
-    pub scratch_elastic_n: Vec<L>,
+    pub scratch_elastic_n: S::Elements<L>,
     /// One value per body, for the rest test's net elastic force.
-    pub body_scratch: Vec<L>,
+    pub body_scratch: S::Bodies<L>,
 }
 
-impl<L: Lane> Workspace<L> {
-    pub fn new(topo: &Topology) -> Self {
-        let n = topo.state_len();
+impl<L: Lane, S: Shape> Workspace<L, S> {
+    #[inline(always)]
+    pub fn new(topo: &S) -> Self {
         let z = L::splat(0.0);
         Workspace {
-            k1: vec![z; n],
-            k2: vec![z; n],
-            k3: vec![z; n],
-            k4: vec![z; n],
-            stage: vec![z; n],
-            element_force_n: vec![z; topo.n_elements()],
-            element_elastic_n: vec![z; topo.n_elements()],
-            scratch_force_n: vec![z; topo.n_elements()],
-            scratch_elastic_n: vec![z; topo.n_elements()],
-            body_scratch: vec![z; topo.n_bodies()],
+            k1: topo.state(z),
+            k2: topo.state(z),
+            k3: topo.state(z),
+            k4: topo.state(z),
+            stage: topo.state(z),
+            element_force_n: topo.elements(z),
+            element_elastic_n: topo.elements(z),
+            scratch_force_n: topo.elements(z),
+            scratch_elastic_n: topo.elements(z),
+            body_scratch: topo.bodies(z),
         }
+    }
+}
+
+/// The step `h` and the fractions of it the stages use, computed once for a run (s).
+#[derive(Debug, Clone, Copy)]
+pub struct Step<L> {
+    pub h_s: L,
+    /// `h / 2`.
+    pub half_s: L,
+    /// `h / 6`.
+    pub sixth_s: L,
+}
+
+impl<L: Lane> Step<L> {
+    #[inline(always)]
+    pub fn new(h_s: L) -> Self {
+        Step { h_s, half_s: h_s * L::splat(0.5), sixth_s: h_s / L::splat(6.0) }
     }
 }
 
@@ -57,32 +75,49 @@ fn axpy<L: Lane>(out: &mut [L], y: &[L], a: L, k: &[L]) {
 
 /// Evaluates `K1 = f(y)` into `ws.k1` (and the element forces into `ws.element_force_n`).
 #[inline(always)]
-pub fn first_stage<L: Lane>(topo: &Topology, p: &Params<L>, y: &[L], ws: &mut Workspace<L>) -> Coupler<L> {
-    derivatives(topo, p, y, &mut ws.k1, &mut ws.element_force_n, &mut ws.element_elastic_n)
+pub fn first_stage<L: Lane, S: Shape>(topo: &S, p: &Params<L, S>, y: &[L], ws: &mut Workspace<L, S>) -> Coupler<L> {
+    derivatives(topo, p, y, ws.k1.as_mut(), ws.element_force_n.as_mut(), ws.element_elastic_n.as_mut())
 }
 
 /// Completes the RK4 step whose `K1` is already in `ws.k1`:
 /// `y ← y + h/6 (K1 + 2K2 + 2K3 + K4)` in the lanes where `active` is set.
 #[inline(always)]
-pub fn finish_step<L: Lane>(
-    topo: &Topology,
-    p: &Params<L>,
-    h_s: L,
+pub fn finish_step<L: Lane, S: Shape>(
+    topo: &S,
+    p: &Params<L, S>,
+    h: &Step<L>,
     active: L::Mask,
     y: &mut [L],
-    ws: &mut Workspace<L>,
+    ws: &mut Workspace<L, S>,
 ) {
-    let half_h = h_s * L::splat(0.5);
-    let sixth_h = h_s / L::splat(6.0);
-    axpy(&mut ws.stage, y, half_h, &ws.k1);
-    derivatives(topo, p, &ws.stage, &mut ws.k2, &mut ws.scratch_force_n, &mut ws.scratch_elastic_n);
-    axpy(&mut ws.stage, y, half_h, &ws.k2);
-    derivatives(topo, p, &ws.stage, &mut ws.k3, &mut ws.scratch_force_n, &mut ws.scratch_elastic_n);
-    axpy(&mut ws.stage, y, h_s, &ws.k3);
-    derivatives(topo, p, &ws.stage, &mut ws.k4, &mut ws.scratch_force_n, &mut ws.scratch_elastic_n);
-    let two = L::splat(2.0);
-    for (i, yi) in y.iter_mut().enumerate() {
-        let incr = ws.k1[i] + two * ws.k2[i] + two * ws.k3[i] + ws.k4[i];
-        *yi = L::select(active, *yi + sixth_h * incr, *yi);
+    let (half_h, sixth_h, h_s) = (h.half_s, h.sixth_s, h.h_s);
+    let (force, elastic) = (ws.scratch_force_n.as_mut(), ws.scratch_elastic_n.as_mut());
+    axpy(ws.stage.as_mut(), y, half_h, ws.k1.as_ref());
+    derivatives(topo, p, ws.stage.as_ref(), ws.k2.as_mut(), force, elastic);
+    axpy(ws.stage.as_mut(), y, half_h, ws.k2.as_ref());
+    derivatives(topo, p, ws.stage.as_ref(), ws.k3.as_mut(), force, elastic);
+    axpy(ws.stage.as_mut(), y, h_s, ws.k3.as_ref());
+    derivatives(topo, p, ws.stage.as_ref(), ws.k4.as_mut(), force, elastic);
+    let (k1, k2, k3, k4) = (ws.k1.as_ref(), ws.k2.as_ref(), ws.k3.as_ref(), ws.k4.as_ref());
+    // Positions, velocities and work integrals in three loops rather than one: each short enough
+    // that a fixed shape's loops unroll and its state stays out of memory.
+    let nb = topo.n_bodies();
+    for i in 0..nb {
+        update(y, active, sixth_h, k1, k2, k3, k4, topo.x(i));
     }
+    for i in 0..nb {
+        update(y, active, sixth_h, k1, k2, k3, k4, topo.v(i));
+    }
+    for i in topo.w_gear()..topo.state_len() {
+        update(y, active, sixth_h, k1, k2, k3, k4, i);
+    }
+}
+
+/// Entry `i` of the RK4 update `y ← y + h/6 (K1 + 2K2 + 2K3 + K4)`, where `active` is set.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn update<L: Lane>(y: &mut [L], active: L::Mask, sixth_h: L, k1: &[L], k2: &[L], k3: &[L], k4: &[L], i: usize) {
+    let two = L::splat(2.0);
+    let incr = k1[i] + two * k2[i] + two * k3[i] + k4[i];
+    y[i] = L::select(active, y[i] + sixth_h * incr, y[i]);
 }

@@ -14,6 +14,7 @@ pub mod lane;
 #[cfg(test)]
 mod lane_check;
 pub mod param;
+pub mod shape;
 #[cfg(target_arch = "x86_64")]
 pub(crate) mod simd_x86;
 pub mod system;

@@ -20,6 +20,7 @@
 use super::element::{Coeffs, Slot};
 use super::gear::{gear_force, GearLaw};
 use super::lane::Lane;
+use super::shape::Shape;
 
 /// Index of the striking car.
 pub const STRIKING_CAR: usize = 0;
@@ -74,17 +75,48 @@ impl Topology {
     }
 }
 
-/// Parameters of one case (or one case per lane), SI units, checked before the step loop.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Params<L> {
+/// Parameters of one case (or one case per lane), SI units, checked before the step loop; held
+/// in the buffers of shape `S` (`Vec`s for a [`Topology`]).
+pub struct Params<L: Copy, S: Shape = Topology> {
     /// Mass of each body (kg).
-    pub mass_kg: Vec<L>,
+    pub mass_kg: S::Bodies<L>,
     /// `1 / mass` of each body (1/kg).
-    pub inv_mass_per_kg: Vec<L>,
+    pub inv_mass_per_kg: S::Bodies<L>,
     /// Each element's coefficients, in [`Topology::elements`] order.
-    pub elements: Vec<Coeffs<L>>,
+    pub elements: S::Elements<Coeffs<L>>,
     /// The draft-gear law at this case's loop speed.
     pub gear: GearLaw<L>,
+}
+
+impl<L: Copy, S: Shape> Clone for Params<L, S> {
+    fn clone(&self) -> Self {
+        Params {
+            mass_kg: self.mass_kg.clone(),
+            inv_mass_per_kg: self.inv_mass_per_kg.clone(),
+            elements: self.elements.clone(),
+            gear: self.gear,
+        }
+    }
+}
+
+impl<L: Copy + core::fmt::Debug, S: Shape> core::fmt::Debug for Params<L, S> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Params")
+            .field("mass_kg", &self.mass_kg.as_ref())
+            .field("inv_mass_per_kg", &self.inv_mass_per_kg.as_ref())
+            .field("elements", &self.elements.as_ref())
+            .field("gear", &self.gear)
+            .finish()
+    }
+}
+
+impl<L: Copy + PartialEq, S: Shape> PartialEq for Params<L, S> {
+    fn eq(&self, o: &Self) -> bool {
+        self.mass_kg.as_ref() == o.mass_kg.as_ref()
+            && self.inv_mass_per_kg.as_ref() == o.inv_mass_per_kg.as_ref()
+            && self.elements.as_ref() == o.elements.as_ref()
+            && self.gear == o.gear
+    }
 }
 
 /// Coupler quantities of one derivative evaluation.
@@ -101,9 +133,9 @@ pub struct Coupler<L> {
 /// Writes `dy/dt` for state `y`; `element_force_n[e]` and `element_elastic_n[e]` receive element
 /// `e`'s force on its body and the elastic part of it. Returns the coupler quantities.
 #[inline(always)]
-pub fn derivatives<L: Lane>(
-    topo: &Topology,
-    p: &Params<L>,
+pub fn derivatives<L: Lane, S: Shape>(
+    topo: &S,
+    p: &Params<L, S>,
     y: &[L],
     dy: &mut [L],
     element_force_n: &mut [L],
@@ -127,7 +159,8 @@ pub fn derivatives<L: Lane>(
 
     let mut friction_power = zero;
     let mut damping_power = zero;
-    for (e, slot) in topo.elements.iter().enumerate() {
+    for e in 0..topo.n_elements() {
+        let slot = topo.joint(e);
         let (a, b) = (slot.anchor, slot.body);
         let ev = slot.kind.eval(&p.elements[e], pos[a] - pos[b], vel[a] - vel[b]);
         force[b] = force[b] + ev.force_n;
@@ -137,7 +170,7 @@ pub fn derivatives<L: Lane>(
         element_force_n[e] = ev.force_n;
         element_elastic_n[e] = ev.elastic_n;
     }
-    for (f, &inv_m) in force.iter_mut().zip(&p.inv_mass_per_kg) {
+    for (f, &inv_m) in force.iter_mut().zip(p.inv_mass_per_kg.as_ref()) {
         *f = *f * inv_m;
     }
     dwork[0] = gear_power;
@@ -148,14 +181,15 @@ pub fn derivatives<L: Lane>(
 
 /// Kinetic energy plus the energy stored in the elements (J).
 #[inline(always)]
-pub fn mechanical_energy<L: Lane>(topo: &Topology, p: &Params<L>, y: &[L]) -> L {
+pub fn mechanical_energy<L: Lane, S: Shape>(topo: &S, p: &Params<L, S>, y: &[L]) -> L {
     let half = L::splat(0.5);
     let mut e = L::splat(0.0);
     for b in 0..topo.n_bodies() {
         let v = y[topo.v(b)];
         e = e + half * p.mass_kg[b] * v * v;
     }
-    for (k, slot) in topo.elements.iter().enumerate() {
+    for k in 0..topo.n_elements() {
+        let slot = topo.joint(k);
         e = e + slot.kind.energy(&p.elements[k], y[topo.x(slot.anchor)] - y[topo.x(slot.body)]);
     }
     e
