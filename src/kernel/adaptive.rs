@@ -100,10 +100,10 @@ pub fn run<L: Lane, O: Observer<L>>(
         if !L::any(running) {
             break;
         }
-        if any_breakable {
-            break_elements(topo, p, y, running, track);
+        let mut c = first_stage(topo, p, y, ws);
+        if any_breakable && break_elements(topo, p, y, &ws.element_force_n, running, track) {
+            c = first_stage(topo, p, y, ws);
         }
-        let c = first_stage(topo, p, y, ws);
         observe_extremes(topo, y, &ws.f0, &ws.element_force_n, &c, running, track);
 
         let finite = all_finite(y);

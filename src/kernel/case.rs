@@ -1,7 +1,8 @@
 //! Advancing cases from impact to rest: the step loop, its stopping rule, and what it tracks.
 //!
-//! In: a topology, parameters and [`Control`] for one case or one case per lane, and the initial
-//! state. Out: a [`Track`] per lane holding the extremes the per-case outputs need and the case's
+//! In: a shape (a topology, or one of the compiled shapes of [`super::shapes`]: the same code,
+//! compiled with every count and index a constant), parameters and [`Control`] for one case or
+//! one case per lane, and the initial state. Out: a [`Track`] per lane holding the extremes the per-case outputs need and the case's
 //! status. Lanes whose case has ended are masked and stop changing; the loop ends when every lane
 //! has ended. The loop allocates nothing and does no IO (its buffers are made before it starts);
 //! an [`Observer`] may look at each step (the single-case trace uses one; the batch path passes
@@ -10,7 +11,8 @@
 //! Each step, on the state `y_n`:
 //! 1. *breaking*: an element that can break (a lashing with a breaking load) and carries its
 //!    breaking load in `y_n` breaks; it carries no force from then on, and the energy it held is
-//!    added to the work lost in breaks;
+//!    added to the work lost in breaks (the forces are those of the step's first evaluation of
+//!    `y_n`, which is done again, without the broken element, in a step where one breaks);
 //! 2. *stopping rule*:
 //!    - *unstable*: some state entry is not finite;
 //!    - *settled* (status ok): for `settle_steps` consecutive steps the draft gear was open and
@@ -244,10 +246,10 @@ pub fn run<L: Lane, S: Shape, O: Observer<L>>(
         if !L::any(running) {
             break;
         }
-        if any_breakable {
-            break_elements(topo, p, y, running, track);
+        let mut c = first_stage(topo, p, y, ws);
+        if any_breakable && break_elements(topo, p, y, ws.element_force_n.as_ref(), running, track) {
+            c = first_stage(topo, p, y, ws);
         }
-        let c = first_stage(topo, p, y, ws);
         observe_extremes(topo, y, ws.k1.as_ref(), ws.element_force_n.as_ref(), &c, running, track);
 
         // Stopping rule on y_n.
@@ -343,28 +345,32 @@ impl<L: Lane> LtAbs for L {
     }
 }
 
-/// Breaks, in the running lanes, every breakable element that carries its breaking load in `y`.
+/// Breaks, in the running lanes, every breakable element that carries its breaking load in `y`;
+/// `element_force_n` are the element forces of the evaluation at `y` (each element's force
+/// depends on its own coefficients only, so these are the forces before anything breaks).
+/// Returns whether some element broke in some lane, after which `y` must be evaluated again.
 #[inline(always)]
 pub(crate) fn break_elements<L: Lane, S: Shape>(
     topo: &S,
     p: &mut Params<L, S>,
     y: &[L],
+    element_force_n: &[L],
     running: L::Mask,
     track: &mut Track<L, S>,
-) {
-    for e in 0..topo.n_elements() {
+) -> bool {
+    let mut any = false;
+    for (e, &force) in element_force_n.iter().enumerate() {
         let slot = topo.joint(e);
         if !slot.kind.can_break() {
             continue;
         }
         let c = p.elements[e];
-        let dx = y[topo.x(slot.anchor)] - y[topo.x(slot.body)];
-        let dv = y[topo.v(slot.anchor)] - y[topo.v(slot.body)];
-        let force = slot.kind.eval(&c, dx, dv).force_n;
         let breaks = L::and(running, slot.kind.breaks(&c, force));
         if !L::any(breaks) {
             continue;
         }
+        any = true;
+        let dx = y[topo.x(slot.anchor)] - y[topo.x(slot.body)];
         track.peak_element_force_n[e] =
             L::select(breaks, track.peak_element_force_n[e].max(force.abs()), track.peak_element_force_n[e]);
         track.work_break_j = L::select(breaks, track.work_break_j + slot.kind.energy(&c, dx), track.work_break_j);
@@ -376,6 +382,7 @@ pub(crate) fn break_elements<L: Lane, S: Shape>(
         }
         p.elements[e] = out;
     }
+    any
 }
 
 /// Updates the running extremes with a state and its derivative evaluation (RK4: a step's start

@@ -4,8 +4,9 @@
 //! [`Setup`] is what the loop reads; [`rk4`] is one RK4 step and [`case`] its step loop with the
 //! stopping rule and trackers; [`rosenbrock`] is one adaptive step and [`adaptive`] its per-lane
 //! step loop (own step size and time per lane); [`advance`] runs the method a case names;
-//! [`outputs`] names what comes out; [`batch`] runs many cases in lockstep on all cores. The
-//! kernel imports only the model, never does IO and never allocates inside its step loops.
+//! [`outputs`] names what comes out; [`batch`] runs many cases in lockstep on all cores, RK4 on a
+//! loop compiled for the group's shape where it is one of [`shapes`]. The kernel imports only the
+//! model, never does IO and never allocates inside its step loops.
 
 pub mod adaptive;
 pub mod batch;

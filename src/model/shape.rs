@@ -127,13 +127,13 @@ impl Shape for Topology {
         Joint { kind, anchor, body }
     }
     fn ladings<T: Copy>(&self, value: T) -> Vec<T> {
-        vec![value; self.n_ladings()]
+        vec![value; Shape::n_ladings(self)]
     }
     fn bodies<T: Copy>(&self, value: T) -> Vec<T> {
         vec![value; Shape::n_bodies(self)]
     }
     fn elements<T: Copy>(&self, value: T) -> Vec<T> {
-        vec![value; self.n_elements()]
+        vec![value; Shape::n_elements(self)]
     }
     fn state<T: Copy>(&self, value: T) -> Vec<T> {
         vec![value; Shape::state_len(self)]
@@ -145,8 +145,8 @@ impl Shape for Topology {
 /// checked when the shape is made.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Fixed<const NL: usize, const NE: usize, const NB: usize, const NS: usize> {
-    pub support: [usize; NL],
-    pub joints: [Joint; NE],
+    support: [usize; NL],
+    joints: [Joint; NE],
 }
 
 impl<const NL: usize, const NE: usize, const NB: usize, const NS: usize> Fixed<NL, NE, NB, NS> {
@@ -157,7 +157,7 @@ impl<const NL: usize, const NE: usize, const NB: usize, const NS: usize> Fixed<N
     /// Whether `topo` has this shape (names and outputs aside).
     pub fn matches(&self, topo: &Topology) -> bool {
         topo.support == self.support
-            && topo.n_elements() == NE
+            && Shape::n_elements(topo) == NE
             && (0..NE).all(|e| Shape::joint(topo, e) == self.joints[e])
     }
 }

@@ -39,39 +39,40 @@ pub struct Topology {
     pub elements: Vec<Slot>,
 }
 
+/// The layout of [`Shape`], callable without importing it (one definition: the trait's).
 impl Topology {
     pub fn n_ladings(&self) -> usize {
-        self.support.len()
+        Shape::n_ladings(self)
     }
     pub fn n_bodies(&self) -> usize {
-        FIRST_LADING + self.support.len()
+        Shape::n_bodies(self)
     }
     pub fn n_elements(&self) -> usize {
-        self.elements.len()
+        Shape::n_elements(self)
     }
     /// Length of the state vector.
     pub fn state_len(&self) -> usize {
-        2 * self.n_bodies() + 3
+        Shape::state_len(self)
     }
     /// Index of body `b`'s displacement in the state.
     pub fn x(&self, b: usize) -> usize {
-        b
+        Shape::x(self, b)
     }
     /// Index of body `b`'s velocity in the state.
     pub fn v(&self, b: usize) -> usize {
-        self.n_bodies() + b
+        Shape::v(self, b)
     }
     /// Index of the work absorbed by the draft gears.
     pub fn w_gear(&self) -> usize {
-        2 * self.n_bodies()
+        Shape::w_gear(self)
     }
     /// Index of the work dissipated by friction.
     pub fn w_friction(&self) -> usize {
-        2 * self.n_bodies() + 1
+        Shape::w_friction(self)
     }
     /// Index of the work dissipated by dampers.
     pub fn w_damping(&self) -> usize {
-        2 * self.n_bodies() + 2
+        Shape::w_damping(self)
     }
 }
 
