@@ -2,11 +2,11 @@
 //!
 //! In: a shape (a topology, or one of the compiled shapes of [`super::shapes`]: the same code,
 //! compiled with every count and index a constant), parameters and [`Control`] for one case or
-//! one case per lane, and the initial state. Out: a [`Track`] per lane holding the extremes the per-case outputs need and the case's
-//! status. Lanes whose case has ended are masked and stop changing; the loop ends when every lane
-//! has ended. The loop allocates nothing and does no IO (its buffers are made before it starts);
-//! an [`Observer`] may look at each step (the single-case trace uses one; the batch path passes
-//! [`NoObserver`]).
+//! one case per lane, and the initial state. Out: a [`Track`] per lane holding the extremes the
+//! per-case outputs need and the case's status. Lanes whose case has ended are masked and stop
+//! changing; the loop ends when every lane has ended. The loop allocates nothing and does no IO
+//! (its buffers are made before it starts); an [`Observer`] may look at each step (the
+//! single-case trace uses one; the batch path passes [`NoObserver`]).
 //!
 //! Each step, on the state `y_n`:
 //! 1. *breaking*: an element that can break (a lashing with a breaking load) and carries its
