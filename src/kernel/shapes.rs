@@ -4,7 +4,10 @@
 //! aside) runs on its loop; any other runs on the loop for any [`Topology`]. Both give the same
 //! bits; the tests run both.
 //!
-//! Each shape costs compile time (one step loop per ISA), so only a few are kept.
+//! On the paper's double stack the compiled loop is about 1.4x as fast as the loop for any
+//! topology (`results/bench/kernel.md`). Each shape costs compile time (one step loop per ISA,
+//! a few seconds), so only a few are kept; adding one is a constant here, its name in
+//! [`run_group`]'s list, and a case in `tests/compiled_shapes.rs`.
 
 use super::batch::{on_isa, run_group_as, Isa};
 use super::outputs::CaseOutputs;
