@@ -76,3 +76,47 @@ fn a_restart_with_other_arguments_is_refused_and_keeps_the_partial_run() {
     let resumed = run(&out);
     assert!(resumed.status.success(), "the same arguments still resume");
 }
+
+/// `cases.parquet` has a row group per 16 384 case ids; a run of 20 000 cases spans two. Resumed
+/// after a kill, or merged from three shards whose boundaries fall inside the first row group,
+/// it is the same bytes as a run never interrupted or sharded.
+#[test]
+fn runs_past_a_row_group_resume_and_merge_to_the_same_bytes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let bin = env!("CARGO_BIN_EXE_railimpact");
+    let run_args = |out: &Path, shard: Option<&str>| {
+        let mut c = Command::new(bin);
+        c.args(["run", STUDY, "--samples", "20000", "--seed", "3", "--quiet"]).arg("--out").arg(out);
+        if let Some(s) = shard {
+            c.args(["--shard", s]);
+        }
+        c.env_remove("RAILIMPACT_TEST_ABORT_AFTER_CHUNKS");
+        c
+    };
+    let reference = tmp.path().join("reference");
+    assert!(run_args(&reference, None).status().unwrap().success());
+    let groups = railimpact::io::table::ParquetGroups::open(&reference.join("cases.parquet"), u64::MAX).unwrap();
+    let mut rows = Vec::new();
+    groups
+        .for_each(|t| {
+            rows.push(t.rows());
+            Ok(())
+        })
+        .unwrap();
+    assert_eq!(rows, [16384, 3616], "row groups at multiples of 16 384 case ids");
+    // Killed after four chunks (16 384 cases: the first row group's worth), then resumed.
+    let out = tmp.path().join("resumed");
+    let killed = run_args(&out, None).env("RAILIMPACT_TEST_ABORT_AFTER_CHUNKS", "4").output().unwrap();
+    assert!(!killed.status.success());
+    assert!(run_args(&out, None).status().unwrap().success());
+    same_files(&reference, &out, "resumed past a row group");
+    // Three shards: [0, 6666), [6666, 13333), [13333, 20000).
+    let shards: Vec<_> = (1..=3).map(|k| tmp.path().join(format!("s{k}"))).collect();
+    for (k, d) in shards.iter().enumerate() {
+        assert!(run_args(d, Some(&format!("{}/3", k + 1))).status().unwrap().success());
+    }
+    let merged = tmp.path().join("merged");
+    let m = Command::new(bin).arg("merge").args(&shards).arg("--out").arg(&merged).output().unwrap();
+    assert!(m.status.success(), "{}", String::from_utf8_lossy(&m.stderr));
+    same_files(&reference, &merged, "merged from shards cut inside a row group");
+}
