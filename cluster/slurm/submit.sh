@@ -28,9 +28,11 @@
 # * --cpus-per-task C: each task runs `railimpact run --threads C` (unless you pass --threads after
 #   --). More, smaller tasks schedule more easily than few wide ones; results do not depend on
 #   M, C or the thread count.
-# * --mem: memory per task (sbatch --mem, e.g. 2G). A shard keeps its cases in memory: measured
-#   peak about 2.5 KB per case (110 MB for 40 000 cases), so --mem 1G holds some 400 000 cases per
-#   shard. Clusters that schedule memory (CR_*_Memory) may give a small default per CPU: set it.
+# * --mem: memory per task (sbatch --mem, e.g. 1G). A shard streams its cases to disk, so its
+#   memory does not grow with them: measured peak about 50 MB for 1e6 gondola cases
+#   (results/bench/run_scaling.md); disk takes about 300 bytes a case in cases.parquet and as
+#   much in the checkpoint while the task runs. Clusters that schedule memory (CR_*_Memory) may
+#   give a small default per CPU: set it.
 # * Array size: the largest task index must stay below MaxArraySize (default 1001, so indices up
 #   to 1000): `scontrol show config | grep -i -E 'MaxArraySize|MaxJobCount'` (max_array_tasks in
 #   SchedulerParameters may cap the number of tasks further). This script refuses arrays that do
