@@ -127,7 +127,7 @@ pub fn run(a: &SampleArgs, shard: Option<&str>, target_cov: Option<f64>) -> anyh
     railimpact::analysis::checkpoint::remove(&checkpoint)?;
     if !a.quiet {
         let f = &result.facts;
-        let fl = &result.flags;
+        let fl = &result.extent.flags;
         if fl.loop_speed_extrapolated + fl.gear_solid > 0 {
             eprintln!(
                 "note: {} cases lie outside the tested loops (nearest loop used), {} closed a gear solid: see summary.md",

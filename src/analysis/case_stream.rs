@@ -77,7 +77,7 @@ impl CaseChunks {
         let mut pending: Option<Table> = None;
         self.for_each(|t| {
             let ids = match t.column("case_id") {
-                Some(Column::U64(v)) => v.clone(),
+                Some(Column::U64(v)) => v,
                 _ => return Err(bad("a case table without a `case_id` column".into())),
             };
             let mut start = 0;

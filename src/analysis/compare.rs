@@ -11,6 +11,7 @@
 
 use super::mc::{exceedance_table, Flags, RunFacts};
 use super::pipeline::ok_rows;
+use super::tally::Extent;
 use crate::error::{Error, InputError, Result};
 use crate::io::plot::{write_svg, Panel, Series, Style};
 use crate::io::table::{read_parquet, ParquetGroups};
@@ -87,12 +88,11 @@ pub fn read_method(dir: &Path, quantity: &str) -> Result<Method> {
     let groups = ParquetGroups::open(&dir.join("cases.parquet"), u64::MAX)?;
     let names: Vec<String> = groups.template().names.into_iter().filter(|n| n.starts_with("peak_force_")).collect();
     let mut ok_forces: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
-    let (mut cases, mut not_ok, mut flags) = (0usize, 0usize, Flags::default());
+    // Cases, those not ok and the flag counts, as a run's first pass counts them.
+    let mut extent = Extent::new(&[], &[]);
     groups.for_each(|t| {
+        extent.add(&t);
         let ok = ok_rows(&t);
-        cases += t.rows();
-        not_ok += ok.iter().filter(|o| !**o).count();
-        flags.add(Flags::of(&t));
         for (name, v) in names.iter().zip(&mut ok_forces) {
             let values = t.f64_column(name).unwrap_or_default();
             v.extend(values.into_iter().zip(&ok).filter(|(_, o)| **o).map(|(x, _)| x));
@@ -109,7 +109,15 @@ pub fn read_method(dir: &Path, quantity: &str) -> Result<Method> {
             (element, at(0.5), at(0.99), v.last().copied().unwrap_or(f64::NAN))
         })
         .collect();
-    Ok(Method { dir: dir.display().to_string(), title: facts.title, cases, not_ok, flags, rows, peak_forces })
+    Ok(Method {
+        dir: dir.display().to_string(),
+        title: facts.title,
+        cases: extent.n as usize,
+        not_ok: extent.n_failed as usize,
+        flags: extent.flags,
+        rows,
+        peak_forces,
+    })
 }
 
 /// Writes `comparison.md`, `comparison.svg` and `comparison.parquet` into `out`.

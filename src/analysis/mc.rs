@@ -91,12 +91,11 @@ pub struct McRun {
     pub facts: RunFacts,
     /// Where the case table is (streamed into `cases.parquet` by [`write_run`]).
     pub cases: CaseChunks,
-    /// The first pass's counts and ranges: cases, failures, steps, value ranges.
+    /// The first pass's counts and ranges: cases, failures, steps, the flag counts (how many
+    /// cases rest on extrapolation, how many lashings broke), value ranges.
     pub extent: Extent,
     /// Exceedance and fragility rows, fitted fragility functions, survival curves, histograms.
     pub stats: RunStats,
-    /// How many cases rest on extrapolation, and how many lashings broke.
-    pub flags: Flags,
 }
 
 impl McRun {
@@ -377,7 +376,7 @@ fn summarise(facts: RunFacts, cases: CaseChunks, extent: Extent) -> Result<McRun
         counts.add(t);
         Ok(())
     })?;
-    Ok(McRun { flags: extent.flags.clone(), stats: counts.finish(&extent, facts.level), facts, cases, extent })
+    Ok(McRun { stats: counts.finish(&extent, facts.level), facts, cases, extent })
 }
 
 /// `exceedance.parquet`'s table.

@@ -221,7 +221,7 @@ pub fn write_summary(dir: &Path, run: &McRun) -> Result<()> {
         f.shard.map_or(String::new(), |(k, m)| format!(", shard {k}/{m}"))
     );
     let _ = writeln!(s, "| cases not ok | {failed} (counted in `n_failed`, excluded from the probabilities) |");
-    let fl = &run.flags;
+    let fl = &run.extent.flags;
     let _ = writeln!(
         s,
         "| cases outside the tested loops | {} (`loop_speed_extrapolated`: the nearest tested loop was used) |",

@@ -64,7 +64,7 @@ impl Flags {
     }
 
     /// Adds another chunk's counts.
-    pub fn add(&mut self, other: Flags) {
+    fn add(&mut self, other: Flags) {
         self.loop_speed_extrapolated += other.loop_speed_extrapolated;
         self.gear_solid += other.gear_solid;
         if self.broken.is_empty() {

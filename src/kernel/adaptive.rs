@@ -25,6 +25,7 @@
 use super::case::{all_finite, break_elements, close_energy, code, keep_max, observe_extremes, rest_test};
 use super::case::{Control, Observer, Track};
 use super::rosenbrock::{dense_coefficients, first_stage, trial_step, RosenbrockWorkspace};
+use crate::model::shape::Shape;
 use crate::model::system::{derivatives, Params, Topology, FIRST_LADING, STRIKING_CAR, STRUCK_CAR};
 use crate::model::Lane;
 
@@ -89,7 +90,7 @@ pub fn run<L: Lane, O: Observer<L>>(
     let zero = L::splat(0.0);
     let one = L::splat(1.0);
     let running_code = L::splat(code::RUNNING + 0.5);
-    let any_breakable = topo.elements.iter().any(|s| s.kind.can_break());
+    let any_breakable = topo.any_breakable();
     let inv_tol_x = one / ctl.tolerance_m;
     let inv_tol_v = L::splat(VELOCITY_TIME_S) / ctl.tolerance_m;
     let min_step = L::splat(MIN_STEP_S);

@@ -150,33 +150,6 @@ pub fn survival_from_counts(n: u64, grid: &[(f64, u64)], top: &[f64], level: f64
         .collect()
 }
 
-/// The empirical survival function of the ok cases' `values`, from every case: one point at each
-/// distinct value (`P(Y > y)` just at and after it), thinned to at most about `max_points` by keeping
-/// every point with at most 50 exceedances (the tail) and an even spread of the rest; each point
-/// with its Clopper–Pearson interval at `level`. Empty when no case is ok.
-pub fn survival_curve(values: &[f64], ok: &[bool], level: f64, max_points: usize) -> Vec<SurvivalPoint> {
-    let mut v: Vec<f64> = values.iter().zip(ok).filter(|(x, o)| **o && x.is_finite()).map(|(x, _)| *x).collect();
-    v.sort_by(f64::total_cmp);
-    let n = v.len() as u64;
-    let mut steps: Vec<(f64, u64)> = Vec::new();
-    for (i, &x) in v.iter().enumerate() {
-        if v.get(i + 1) != Some(&x) {
-            steps.push((x, n - 1 - i as u64));
-        }
-    }
-    let stride = (steps.len() / max_points.max(1)).max(1);
-    let last = steps.len().saturating_sub(1);
-    steps
-        .iter()
-        .enumerate()
-        .filter(|(i, (_, k))| *k <= 50 || i % stride == 0 || *i == last)
-        .map(|(_, &(value, k))| {
-            let (ci_low, ci_high) = clopper_pearson(k, n, level);
-            SurvivalPoint { value, exceed_count: k, probability: k as f64 / n as f64, ci_low, ci_high }
-        })
-        .collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -193,16 +166,6 @@ mod tests {
         // k = 5, n = 10: the textbook interval [0.18709, 0.81291].
         let (lo, hi) = clopper_pearson(5, 10, 0.95);
         assert!((lo - 0.187086).abs() < 1e-5 && (hi - 0.812914).abs() < 1e-5, "{lo} {hi}");
-    }
-
-    #[test]
-    fn survival_curve_counts_every_ok_case() {
-        let v = [0.3, 0.1, 0.2, 0.2, 9.0];
-        let ok = [true, true, true, true, false];
-        let c = survival_curve(&v, &ok, 0.95, 100);
-        let got: Vec<(f64, u64)> = c.iter().map(|p| (p.value, p.exceed_count)).collect();
-        assert_eq!(got, [(0.1, 3), (0.2, 1), (0.3, 0)]);
-        assert!((c[0].probability - 0.75).abs() < 1e-15 && c[2].probability == 0.0 && c[2].ci_low == 0.0);
     }
 
     #[test]
