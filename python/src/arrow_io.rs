@@ -9,14 +9,15 @@
 //! pyo3-arrow's (kylebarron/arro3, `pyo3-arrow/src/ffi/{from,to}_python/utils.rs`).
 
 use crate::input_err;
-use arrow::array::{Array, ArrayRef, Float64Array, RecordBatch, RecordBatchIterator, StringArray, UInt64Array};
-use arrow::datatypes::{DataType, Field, Schema};
-use arrow::ffi::{from_ffi, FFI_ArrowArray, FFI_ArrowSchema};
-use arrow::ffi_stream::{FFI_ArrowArrayStream, RecordBatchStreamReader};
+use arrow_array::ffi::{from_ffi, FFI_ArrowArray, FFI_ArrowSchema};
+use arrow_array::ffi_stream::{FFI_ArrowArrayStream, RecordBatchStreamReader};
+use arrow_array::{Array, ArrayRef, Float64Array, RecordBatch, RecordBatchIterator, StringArray, UInt64Array};
+use arrow_schema::{DataType, Field, Schema};
 use pyo3::buffer::PyBuffer;
 use pyo3::exceptions::{PyRuntimeError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyCapsule, PyTuple};
+use railimpact::io::case_file::numeric_values;
 use railimpact::io::{Column, Table};
 use railimpact::InputError;
 use std::sync::Arc;
@@ -84,7 +85,7 @@ impl PyTable {
     ) -> PyResult<Bound<'py, PyCapsule>> {
         let _ = requested_schema;
         let reader =
-            RecordBatchIterator::new([Ok::<_, arrow::error::ArrowError>(self.batch.clone())], self.batch.schema());
+            RecordBatchIterator::new([Ok::<_, arrow_schema::ArrowError>(self.batch.clone())], self.batch.schema());
         let stream = FFI_ArrowArrayStream::new(Box::new(reader));
         PyCapsule::new_with_value(py, stream, c"arrow_array_stream")
     }
@@ -103,7 +104,8 @@ pub fn f64_buffer(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> 
     buf.to_vec(py)
 }
 
-/// The columns of an object with the Arrow PyCapsule interface, each cast to Float64.
+/// The columns of an object with the Arrow PyCapsule interface, each of an integer or
+/// floating-point type, as `f64`.
 pub fn import_columns(data: &Bound<'_, PyAny>, label: &str) -> PyResult<(Vec<String>, Vec<Vec<f64>>)> {
     let batches: Vec<RecordBatch> = if data.hasattr("__arrow_c_stream__")? {
         let capsule = data.call_method0("__arrow_c_stream__")?.cast_into::<PyCapsule>()?;
@@ -124,8 +126,8 @@ pub fn import_columns(data: &Bound<'_, PyAny>, label: &str) -> PyResult<(Vec<Str
         // the schema is borrowed while the capsule lives, the array is moved out (left released).
         let data =
             unsafe { from_ffi(FFI_ArrowArray::from_raw(ap.as_ptr()), sp.as_ref()) }.map_err(|e| arrow_err(label, e))?;
-        let array = arrow::array::make_array(data);
-        match array.as_any().downcast_ref::<arrow::array::StructArray>() {
+        let array = arrow_array::make_array(data);
+        match array.as_any().downcast_ref::<arrow_array::StructArray>() {
             Some(s) => vec![RecordBatch::from(s.clone())],
             None => return Err(bad_table(label, "an Arrow array of cases must be a struct array (a record batch)")),
         }
@@ -144,11 +146,9 @@ pub fn import_columns(data: &Bound<'_, PyAny>, label: &str) -> PyResult<(Vec<Str
     let mut columns: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
     for batch in &batches {
         for (c, name) in names.iter().enumerate() {
-            let col = arrow::compute::cast(batch.column(c), &DataType::Float64)
-                .map_err(|e| bad_table(label, &format!("column `{name}` cannot be read as float64: {e}")))?;
-            let f = col.as_any().downcast_ref::<Float64Array>().expect("cast to Float64");
-            if f.null_count() > 0 {
-                let at = (0..f.len()).find(|&i| f.is_null(i)).unwrap_or(0);
+            let col = batch.column(c);
+            if col.null_count() > 0 {
+                let at = (0..col.len()).find(|&i| col.is_null(i)).unwrap_or(0);
                 let row = columns[c].len() + at + 1;
                 return Err(input_err(InputError::BadRow {
                     file: label.to_string(),
@@ -158,7 +158,11 @@ pub fn import_columns(data: &Bound<'_, PyAny>, label: &str) -> PyResult<(Vec<Str
                     reason: "must be a number".into(),
                 }));
             }
-            columns[c].extend_from_slice(f.values());
+            // Any integer or floating-point type, as a case file's Parquet column.
+            let values = numeric_values(col.as_ref()).ok_or_else(|| {
+                bad_table(label, &format!("column `{name}` has type {}, expected a number", col.data_type()))
+            })?;
+            columns[c].extend(values);
         }
     }
     Ok((names, columns))
@@ -168,6 +172,6 @@ fn bad_table(label: &str, reason: &str) -> PyErr {
     input_err(InputError::BadTable { file: label.to_string(), reason: reason.to_string() })
 }
 
-fn arrow_err(label: &str, e: arrow::error::ArrowError) -> PyErr {
+fn arrow_err(label: &str, e: arrow_schema::ArrowError) -> PyErr {
     bad_table(label, &format!("reading the Arrow data: {e}"))
 }

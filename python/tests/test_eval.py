@@ -110,6 +110,14 @@ def test_null_in_arrow_raises_naming_the_column(study: railimpact.Study) -> None
         study.evaluate(pa.table({"striking_car.speed_kmh": [6.0, None]}))
 
 
+def test_arrow_integer_columns_read_as_numbers_and_text_is_refused(study: railimpact.Study) -> None:
+    ints = study.evaluate(pa.table({"striking_car.speed_kmh": pa.array([6, 8], type=pa.int16())}))
+    floats = study.evaluate(pa.table({"striking_car.speed_kmh": [6.0, 8.0]}))
+    same_bits(pa.table(ints), pa.table(floats))
+    with pytest.raises(railimpact.RailimpactError, match=r"column `striking_car.speed_kmh` has type Utf8, expected a number"):
+        study.evaluate(pa.table({"striking_car.speed_kmh": ["6", "8"]}))
+
+
 def test_bad_override_and_key_raise_naming_them(tmp_path: Path) -> None:
     with pytest.raises(railimpact.RailimpactError, match="striking_car.sped_kmh"):
         railimpact.Study(STUDY, set=["striking_car.sped_kmh=6"])

@@ -6,7 +6,7 @@
 
 use crate::error::{FileProblem, InputError};
 use crate::limits::{CASE_TABLE_MAX_BYTES, CASE_TABLE_MAX_CELLS};
-use arrow::array::{
+use arrow_array::{
     Array, Float32Array, Float64Array, Int16Array, Int32Array, Int64Array, Int8Array, UInt16Array, UInt32Array,
     UInt64Array, UInt8Array,
 };

@@ -6,9 +6,9 @@ pub use super::output::write_atomic;
 use crate::error::{Error, Result};
 use crate::kernel::CaseOutputs;
 use crate::model::system::Topology;
-use arrow::array::{ArrayRef, Float64Array, StringArray, UInt64Array};
-use arrow::datatypes::{DataType, Field, Schema};
-use arrow::record_batch::RecordBatch;
+use arrow_array::RecordBatch;
+use arrow_array::{ArrayRef, Float64Array, StringArray, UInt64Array};
+use arrow_schema::{DataType, Field, Schema};
 use parquet::arrow::ArrowWriter;
 use parquet::basic::Compression;
 use parquet::file::properties::WriterProperties;
@@ -283,7 +283,7 @@ impl ParquetGroups {
 
 /// One record batch as a table with columns `names`.
 fn batch_table(path: &Path, names: &[String], batch: &RecordBatch) -> Result<Table> {
-    use arrow::array::Array;
+    use arrow_array::Array;
     let fail = |reason: String| Error::Output { path: path.to_path_buf(), reason };
     let mut t = Table::default();
     for (c, col) in batch.columns().iter().enumerate() {

@@ -225,12 +225,12 @@ fn eval_refuses_bad_tables_naming_column_and_row() {
         assert!(!out.exists(), "output written; {context}");
     }
     // A Parquet table with a null.
-    use arrow::array::Float64Array;
-    use arrow::datatypes::{DataType, Field, Schema};
+    use arrow_array::Float64Array;
+    use arrow_schema::{DataType, Field, Schema};
     use std::sync::Arc;
     let schema = Arc::new(Schema::new(vec![Field::new("striking_car.speed_kmh", DataType::Float64, true)]));
     let col = Arc::new(Float64Array::from(vec![Some(6.0), None]));
-    let batch = arrow::record_batch::RecordBatch::try_new(schema.clone(), vec![col]).unwrap();
+    let batch = arrow_array::RecordBatch::try_new(schema.clone(), vec![col]).unwrap();
     let path = dir.path().join("null.parquet");
     let mut w = parquet::arrow::ArrowWriter::try_new(std::fs::File::create(&path).unwrap(), schema, None).unwrap();
     w.write(&batch).unwrap();

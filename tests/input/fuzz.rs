@@ -336,14 +336,13 @@ fn case_csv(g: &mut Gen) -> String {
 }
 
 fn parquet_bytes(g: &mut Gen) -> Vec<u8> {
-    use arrow::array::{ArrayRef, Float64Array, Int8Array};
+    use arrow_array::{ArrayRef, Float64Array, Int8Array};
     use std::sync::Arc;
     let rows = 1 + g.below(4);
     let speed: ArrayRef = Arc::new(Float64Array::from((0..rows).map(|i| 5.0 + i as f64).collect::<Vec<_>>()));
     let mu: ArrayRef = Arc::new(Int8Array::from((0..rows).map(|i| i as i8).collect::<Vec<_>>()));
-    let batch =
-        arrow::record_batch::RecordBatch::try_from_iter([("striking_car.speed_kmh", speed), ("lading.upper.mu", mu)])
-            .expect("batch");
+    let batch = arrow_array::RecordBatch::try_from_iter([("striking_car.speed_kmh", speed), ("lading.upper.mu", mu)])
+        .expect("batch");
     let mut buf = Vec::new();
     let mut w = parquet::arrow::ArrowWriter::try_new(&mut buf, batch.schema(), None).expect("writer");
     w.write(&batch).expect("write");

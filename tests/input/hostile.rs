@@ -174,8 +174,8 @@ fn byte_order_mark_is_accepted() {
 
 #[test]
 fn every_integer_parquet_column_type_is_a_number() {
-    use arrow::array::*;
-    use arrow::datatypes::{Field, Schema};
+    use arrow_array::*;
+    use arrow_schema::{Field, Schema};
     use std::sync::Arc;
     let columns: Vec<(&str, ArrayRef)> = vec![
         ("striking_car.speed_kmh", Arc::new(Int8Array::from(vec![5i8, 7]))),
@@ -191,8 +191,8 @@ fn every_integer_parquet_column_type_is_a_number() {
     ];
     let fields: Vec<Field> = columns.iter().map(|(n, a)| Field::new(*n, a.data_type().clone(), false)).collect();
     let schema = Arc::new(Schema::new(fields));
-    let batch = arrow::record_batch::RecordBatch::try_new(schema.clone(), columns.into_iter().map(|c| c.1).collect())
-        .expect("batch");
+    let batch =
+        arrow_array::RecordBatch::try_new(schema.clone(), columns.into_iter().map(|c| c.1).collect()).expect("batch");
     let dir = study_dir(&short(&text("paper_case1.toml")), &curves());
     let p = dir.path();
     let file = std::fs::File::create(p.join("cases.parquet")).unwrap();
