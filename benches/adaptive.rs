@@ -10,7 +10,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use railimpact::fit::GearFit;
-use railimpact::kernel::batch::LaneStats;
+use railimpact::kernel::batch::BatchStats;
 use railimpact::kernel::{evaluate, BatchOptions, CaseOutputs, Isa};
 use railimpact::study::{load_study, CaseTable, Study};
 use std::hint::black_box;
@@ -38,10 +38,10 @@ fn eval(s: &Study, fit: &GearFit, t: &CaseTable, opts: &BatchOptions) -> Vec<Cas
 }
 
 /// Lane utilisation of one evaluation: lane passes that advanced a case over lane passes run,
-/// as the kernel counts them (`BatchOptions::lane_stats`).
+/// as the kernel counts them (`BatchOptions::stats`).
 fn utilisation(s: &Study, fit: &GearFit, t: &CaseTable, opts: &BatchOptions) -> (Vec<CaseOutputs>, f64) {
-    let stats = Arc::new(LaneStats::default());
-    let out = eval(s, fit, t, &BatchOptions { lane_stats: Some(stats.clone()), ..opts.clone() });
+    let stats = Arc::new(BatchStats::default());
+    let out = eval(s, fit, t, &BatchOptions { stats: Some(stats.clone()), ..opts.clone() });
     (out, stats.utilisation())
 }
 

@@ -1,63 +1,24 @@
-//! Evaluating a table of cases from Python: the library's pipeline ([`evaluate_table`]) on
-//! slices of the table, each run with the interpreter's lock released, with a check for
-//! signals (Ctrl-C) between slices.
-//!
-//! A slice is sized to take about [`SLICE_S`] seconds (measured on the previous slice), so a
-//! KeyboardInterrupt is raised within a second while the per-slice cost (a sort, a pool
-//! hand-off, at most one chunk of idle tail per worker) stays far below a percent. Slicing does
-//! not change a bit: the kernel's outputs are the same whatever the grouping
-//! (`railimpact::kernel::batch`). A panic (a bug) becomes a RuntimeError, never an abort.
+//! Evaluating a table of cases from Python: the library's pipeline ([`evaluate_table`]) on the
+//! whole table in one batch, on this process's pool, with the interpreter's lock released, while
+//! the calling thread checks for signals (`crate::workflows::released`): a Ctrl-C sets the batch's
+//! cancel flag, no further chunk of cases starts, and KeyboardInterrupt is raised once the
+//! chunks running have ended (a chunk holds at most `railimpact::kernel::batch::MAX_CHUNK_CASES`
+//! cases). One batch, not slices: the cases are sorted and chunked once, and the workers idle
+//! only at the end of the table. A panic (a bug) becomes a RuntimeError, never an abort.
 
 use crate::PyStudy;
 use pyo3::buffer::PyBuffer;
-use pyo3::exceptions::{PyRuntimeError, PyTypeError};
+use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use railimpact::analysis::{evaluate_table, Evaluated};
 use railimpact::kernel::{CaseOutputs, Status};
 use railimpact::study::CaseTable;
-use std::time::Instant;
 
-/// Target wall time of one slice (s).
-const SLICE_S: f64 = 0.2;
-
-/// Evaluates every case of `table`, in slices, with the lock released while the kernel runs.
+/// Evaluates every case of `table` in one cancellable batch, the lock released.
 pub fn evaluate(py: Python<'_>, s: &PyStudy, table: &CaseTable, threads: Option<usize>) -> PyResult<Evaluated> {
     let opts = crate::pool::batch(threads)?;
-    let workers = opts.pool.as_ref().map_or(1, |p| p.current_num_threads());
-    let n = table.len();
-    let mut all = Evaluated {
-        topology: railimpact::study::topology(&s.study),
-        impact_speed_kmh: Vec::with_capacity(n),
-        outputs: Vec::with_capacity(n),
-    };
-    let (mut start, mut size) = (0, 64 * workers);
-    while start < n {
-        let end = n.min(start + size);
-        let columns = table.columns.iter().map(|c| c[start..end].to_vec()).collect();
-        let slice = CaseTable::sampled(&s.study, table.names.clone(), columns, "cases").map_err(crate::input_err)?;
-        let began = Instant::now();
-        let (study, fit) = (&s.study, &s.fit);
-        let ran = py.detach(|| {
-            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                evaluate_table(study, fit, &slice, &opts, &|_| {})
-            }))
-        });
-        let ev = ran
-            .map_err(|p| PyRuntimeError::new_err(format!("railimpact: internal error (a bug): {}", panic_text(&p))))?
-            .map_err(|_| pyo3::exceptions::PyKeyboardInterrupt::new_err("railimpact: cancelled"))?;
-        all.impact_speed_kmh.extend(ev.impact_speed_kmh);
-        all.outputs.extend(ev.outputs);
-        py.check_signals()?;
-        let took = began.elapsed().as_secs_f64().max(1e-6);
-        let next = (size as f64 * (SLICE_S / took).clamp(0.25, 4.0)) as usize;
-        size = next.clamp(16 * workers, 1 << 22);
-        start = end;
-    }
-    Ok(all)
-}
-
-fn panic_text(p: &Box<dyn std::any::Any + Send>) -> String {
-    p.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| p.downcast_ref::<String>().cloned()).unwrap_or_default()
+    let (study, fit) = (&s.study, &s.fit);
+    crate::workflows::released(py, &opts, || Ok(evaluate_table(study, fit, table, &opts, &|_| {})?))
 }
 
 /// The fast path: rows of `x` in, the chosen outputs and status codes out (see

@@ -31,7 +31,7 @@ fn check_level(level: f64) -> PyResult<()> {
 /// Runs `f` inside the pool of `batch` on a thread of its own, the lock released, while this
 /// thread checks for signals; a Ctrl-C cancels it (see the module's text), a panic becomes a
 /// RuntimeError.
-fn released<T: Send>(
+pub(crate) fn released<T: Send>(
     py: Python<'_>,
     batch: &railimpact::kernel::BatchOptions,
     f: impl FnOnce() -> railimpact::Result<T> + Send,

@@ -99,7 +99,7 @@ pub fn run(study: &Study, reference_step_s: f64, tolerance_mm: f64, batch: &Batc
 fn timed(variant: &Study, fit: &GearFit, batch: &BatchOptions) -> Result<(CaseOutputs, f64)> {
     let batch = BatchOptions { kernel: Kernel::Scalar, chunk_cases: 1, ..batch.clone() };
     let started = Instant::now();
-    let mut ev = evaluate_studies(variant, fit, 1, |_| variant.clone(), &batch, &|_| {})?;
+    let mut ev = evaluate_studies(variant, fit, 1, |_, _| {}, &batch, &|_| {})?;
     let run_time_s = started.elapsed().as_secs_f64();
     Ok((ev.outputs.pop().expect("one case evaluated"), run_time_s))
 }

@@ -89,7 +89,7 @@ pub fn run(cases: &[PaperCase], batch: &BatchOptions) -> Result<Vec<PaperRow>> {
     let batch = BatchOptions { kernel: Kernel::Scalar, chunk_cases: 1, ..batch.clone() };
     let mut rows = Vec::with_capacity(cases.len() * SPEEDS_KMH.len());
     for c in cases {
-        let speed = |i: usize| at_speed(&c.study, SPEEDS_KMH[i]);
+        let speed = |s: &mut Study, i: usize| *s = at_speed(&c.study, SPEEDS_KMH[i]);
         let ev = evaluate_studies(&c.study, &c.fit, SPEEDS_KMH.len(), speed, &batch, &|_| {})?;
         let case_rows = SPEEDS_KMH.iter().zip(ev.outputs);
         rows.extend(case_rows.map(|(&v, outputs)| PaperRow { case: c.name.clone(), v_impact_kmh: v, outputs }));

@@ -12,10 +12,10 @@
 use crate::fit::GearFit;
 use crate::io::table::outputs_table;
 use crate::io::{Column, Table};
-use crate::kernel::{evaluate, BatchOptions, Cancelled, CaseOutputs, Status};
+use crate::kernel::{evaluate_with, BatchOptions, Cancelled, CaseOutputs, Status};
 use crate::model::system::Topology;
 use crate::study::curves::KMH;
-use crate::study::{setup, topology, CaseTable, Study};
+use crate::study::{topology, CaseTable, SetupCache, Study};
 
 /// The evaluated cases of one table.
 #[derive(Debug, Clone)]
@@ -37,27 +37,35 @@ pub fn evaluate_table(
     batch: &BatchOptions,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<Evaluated, Cancelled> {
-    evaluate_studies(study, fit, table.len(), |i| table.study(study, i), batch, progress)
+    evaluate_studies(study, fit, table.len(), |s, i| table.apply(s, i), batch, progress)
 }
 
-/// Evaluates `n` cases, case `i` being the study `case(i)`: a variant of `study` in its values
-/// only, not in the system's shape (whose topology names the outputs), with the draft-gear fit
-/// `fit`. Grouped and reported as [`evaluate_table`].
+/// Evaluates `n` cases, `case(s, i)` setting case `i` into `s`, a copy of `study` that holds
+/// `study` itself or another case (set-up is then proportional to what differs between cases:
+/// the study is copied once per chunk, not per case): each case a variant of `study` in its
+/// values only, not in the system's shape (whose topology names the outputs), with the
+/// draft-gear fit `fit`. Grouped and reported as [`evaluate_table`].
 pub fn evaluate_studies(
     study: &Study,
     fit: &GearFit,
     n: usize,
-    case: impl Fn(usize) -> Study + Sync,
+    case: impl Fn(&mut Study, usize) + Sync,
     batch: &BatchOptions,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<Evaluated, Cancelled> {
+    let mut s = study.clone();
     let impact_speed_kmh: Vec<f64> = (0..n)
         .map(|i| {
-            let s = case(i);
+            case(&mut s, i);
             (s.striking_car.speed_m_s - s.struck_car.speed_m_s) / KMH
         })
         .collect();
-    let outputs = evaluate(n, |i| setup(&case(i), fit), |i| impact_speed_kmh[i], batch, progress)?;
+    let init = || (study.clone(), SetupCache::new(study, fit));
+    let make = |(s, cache): &mut (Study, SetupCache<'_>), i: usize| {
+        case(s, i);
+        cache.setup(s)
+    };
+    let outputs = evaluate_with(n, init, make, |i| impact_speed_kmh[i], batch, progress)?;
     Ok(Evaluated { topology: topology(study), impact_speed_kmh, outputs })
 }
 

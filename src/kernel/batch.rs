@@ -21,6 +21,7 @@ use super::simulate::{advance, simulate};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
+use std::time::Instant;
 
 /// Which path evaluates the cases.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -59,8 +60,9 @@ pub struct BatchOptions {
     pub sort_by_key: bool,
     /// The lockstep ISA; `None`: [`Isa::detect`]. An ISA the CPU lacks falls back to the baseline.
     pub isa: Option<Isa>,
-    /// Where to count the lanes' passes (for the benchmarks' utilisation); `None`: not counted.
-    pub lane_stats: Option<Arc<LaneStats>>,
+    /// Where to count the lanes' passes and the workers' time (for the benchmarks' utilisation
+    /// and split, [`BatchStats`]); `None`: not counted.
+    pub stats: Option<Arc<BatchStats>>,
     /// Set from another thread to stop the batch: chunks not yet started do not run and the
     /// batch returns [`Cancelled`] (the Python package sets it on Ctrl-C). `None`: never.
     pub cancel: Option<Arc<AtomicBool>>,
@@ -83,7 +85,7 @@ impl Default for BatchOptions {
             chunk_cases: 0,
             sort_by_key: true,
             isa: None,
-            lane_stats: None,
+            stats: None,
             cancel: None,
         }
     }
@@ -114,12 +116,22 @@ impl BatchOptions {
 /// this CPU, each lane taking the next case when its case ends; returns their outputs in order
 /// and adds the lane passes to `stats`.
 pub fn run_group(setups: &[Setup], isa: Isa) -> Vec<CaseOutputs> {
-    run_queue(setups, isa, None)
+    run_queue(setups, isa, None, None).expect("a queue without a cancel flag runs every case")
 }
 
-fn run_queue(setups: &[Setup], isa: Isa, stats: Option<&LaneStats>) -> Vec<CaseOutputs> {
+/// [`run_group`], counted into `stats`; `None` when `cancel` was set before every case had
+/// started (the lanes then take no further case and finish the ones they hold).
+fn run_queue(
+    setups: &[Setup],
+    isa: Isa,
+    stats: Option<&BatchStats>,
+    cancel: Option<&AtomicBool>,
+) -> Option<Vec<CaseOutputs>> {
     assert!(!setups.is_empty(), "a queue holds one case at least");
-    let queue = on_isa!(isa, setups -> Queue<'_>, L => run_lanes::<L>(setups));
+    let queue = on_isa!(
+        isa, <'a>(setups: &'a [Setup], cancel: Option<&'a AtomicBool>) -> Queue<'a>,
+        L => run_lanes::<L>(setups, cancel)
+    );
     if let Some(stats) = stats {
         stats.useful_lane_passes.fetch_add(queue.useful_lane_passes, Ordering::Relaxed);
         stats.lane_passes.fetch_add(queue.passes * LANES as u64, Ordering::Relaxed);
@@ -130,23 +142,27 @@ fn run_queue(setups: &[Setup], isa: Isa, stats: Option<&LaneStats>) -> Vec<CaseO
 /// Packs the first cases, runs the queue through the lanes and returns it with the outputs;
 /// inlined into each ISA's entry point so that the whole step loop is compiled for that ISA.
 #[inline(always)]
-fn run_lanes<L: GroupLane>(setups: &[Setup]) -> Queue<'_> {
+fn run_lanes<'a, L: GroupLane>(setups: &'a [Setup], cancel: Option<&'a AtomicBool>) -> Queue<'a> {
     let topo = &setups[0].topology;
     let (mut p, mut ctl, mut y, mut track) = pack_group::<L>(setups);
-    let mut queue = Queue::new(setups);
+    let mut queue = Queue::new(setups, cancel);
     advance(topo, &mut p, &mut ctl, &mut y, &mut track, &mut NoObserver, &mut queue);
     queue
 }
 
-/// Lane passes of a batch: those that advanced a case, and all run (`LANES` per pass of each
-/// queue). Their ratio is the lanes' utilisation.
+/// What a batch did, counted when [`BatchOptions::stats`] asks: the lane passes that advanced
+/// a case and all those run ([`LANES`] per pass of each queue), whose ratio is the lanes'
+/// utilisation; and the time the workers spent building the cases' setups and running them (the
+/// kernel, its packing and unpacking included), summed over workers.
 #[derive(Debug, Default)]
-pub struct LaneStats {
+pub struct BatchStats {
     pub useful_lane_passes: AtomicU64,
     pub lane_passes: AtomicU64,
+    pub setup_ns: AtomicU64,
+    pub kernel_ns: AtomicU64,
 }
 
-impl LaneStats {
+impl BatchStats {
     /// Useful lane passes over lane passes run (1 when nothing ran).
     pub fn utilisation(&self) -> f64 {
         let run = self.lane_passes.load(Ordering::Relaxed);
@@ -155,6 +171,12 @@ impl LaneStats {
         } else {
             self.useful_lane_passes.load(Ordering::Relaxed) as f64 / run as f64
         }
+    }
+
+    /// Seconds spent building setups, and running them, summed over workers.
+    pub fn setup_and_kernel_s(&self) -> (f64, f64) {
+        let s = |a: &AtomicU64| a.load(Ordering::Relaxed) as f64 * 1e-9;
+        (s(&self.setup_ns), s(&self.kernel_ns))
     }
 }
 
@@ -171,6 +193,27 @@ pub fn evaluate<M, K, P>(
 ) -> Result<Vec<CaseOutputs>, Cancelled>
 where
     M: Fn(usize) -> Setup + Sync,
+    K: Fn(usize) -> f64,
+    P: Fn(usize) + Sync,
+{
+    evaluate_with(n, || (), |_, i| make(i), key, opts, progress)
+}
+
+/// [`evaluate`] with a scratch value per chunk: `init()` makes it when a chunk starts and
+/// `make(&mut scratch, i)` builds case `i` from it, so that what the cases share (a study to set
+/// values into, a cache) is made once per chunk, not per case. `make` must give case `i` the
+/// same setup whatever case it was given before (the results may not depend on the chunking).
+pub fn evaluate_with<S, I, M, K, P>(
+    n: usize,
+    init: I,
+    make: M,
+    key: K,
+    opts: &BatchOptions,
+    progress: P,
+) -> Result<Vec<CaseOutputs>, Cancelled>
+where
+    I: Fn() -> S + Sync,
+    M: Fn(&mut S, usize) -> Setup + Sync,
     K: Fn(usize) -> f64,
     P: Fn(usize) + Sync,
 {
@@ -193,11 +236,19 @@ where
                 if opts.cancelled() {
                     return None;
                 }
-                let setups: Vec<Setup> = ids.iter().map(|&i| make(i)).collect();
+                let began = Instant::now();
+                let mut scratch = init();
+                let setups: Vec<Setup> = ids.iter().map(|&i| make(&mut scratch, i)).collect();
+                let built = Instant::now();
                 let out: Vec<CaseOutputs> = match opts.kernel {
-                    Kernel::Scalar => setups.iter().map(simulate).collect(),
-                    Kernel::Lanes => run_queue(&setups, isa, opts.lane_stats.as_deref()),
-                };
+                    Kernel::Scalar => setups.iter().map(|s| (!opts.cancelled()).then(|| simulate(s))).collect(),
+                    Kernel::Lanes => run_queue(&setups, isa, opts.stats.as_deref(), opts.cancel.as_deref()),
+                }?;
+                if let Some(stats) = &opts.stats {
+                    let ns = |d: std::time::Duration| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX);
+                    stats.setup_ns.fetch_add(ns(built - began), Ordering::Relaxed);
+                    stats.kernel_ns.fetch_add(ns(built.elapsed()), Ordering::Relaxed);
+                }
                 progress(ids.len());
                 Some(out)
             })

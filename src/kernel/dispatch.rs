@@ -7,16 +7,17 @@
 //! binary, no `-C target-cpu=native`; elsewhere it uses the portable array type `Wide`. The
 //! lanes compute exactly the scalar operations, so every ISA gives the same bits.
 
-/// Runs `$body`, an expression of type `$ret` in the lane type `$L` and the cases `$setups`, compiled for the
-/// lane type of `$isa` (the best this CPU has of it): on x86-64 in a function compiled with
-/// that ISA's features (AVX-512, AVX2) or the baseline (SSE2), elsewhere with `Wide`.
+/// Runs `$body`, an expression of type `$ret` in the lane type `$L` and the arguments
+/// `$arg` (of types `$t`, which may borrow for `$lt`), compiled for the lane type of `$isa` (the
+/// best this CPU has of it): on x86-64 in a function compiled with that ISA's features (AVX-512,
+/// AVX2) or the baseline (SSE2), elsewhere with `Wide`.
 macro_rules! on_isa {
-    ($isa:expr, $setups:ident -> $ret:ty, $L:ident => $body:expr) => {{
+    ($isa:expr, <$lt:lifetime>($($arg:ident: $t:ty),*) -> $ret:ty, $L:ident => $body:expr) => {{
         /// # Safety
         /// The CPU must have AVX-512F, AVX2 and AVX (`has_avx512`).
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = "avx512f,avx2,avx")]
-        unsafe fn avx512($setups: &[$crate::kernel::Setup]) -> $ret {
+        unsafe fn avx512<$lt>($($arg: $t),*) -> $ret {
             type $L = $crate::model::lane::simd_x86::Avx512;
             $body
         }
@@ -24,11 +25,11 @@ macro_rules! on_isa {
         /// The CPU must have AVX2 and AVX (`has_avx2`).
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = "avx2,avx")]
-        unsafe fn avx2($setups: &[$crate::kernel::Setup]) -> $ret {
+        unsafe fn avx2<$lt>($($arg: $t),*) -> $ret {
             type $L = $crate::model::lane::simd_x86::Avx2;
             $body
         }
-        fn portable($setups: &[$crate::kernel::Setup]) -> $ret {
+        fn portable<$lt>($($arg: $t),*) -> $ret {
             #[cfg(target_arch = "x86_64")]
             type $L = $crate::model::lane::simd_x86::Sse2;
             #[cfg(not(target_arch = "x86_64"))]
@@ -39,12 +40,12 @@ macro_rules! on_isa {
             // SAFETY: every feature the entry point is compiled with is present: checked here.
             #[cfg(target_arch = "x86_64")]
             $crate::kernel::dispatch::Isa::Avx512 if $crate::kernel::dispatch::has_avx512() => unsafe {
-                avx512($setups)
+                avx512($($arg),*)
             },
             // SAFETY: as above.
             #[cfg(target_arch = "x86_64")]
-            $crate::kernel::dispatch::Isa::Avx2 if $crate::kernel::dispatch::has_avx2() => unsafe { avx2($setups) },
-            _ => portable($setups),
+            $crate::kernel::dispatch::Isa::Avx2 if $crate::kernel::dispatch::has_avx2() => unsafe { avx2($($arg),*) },
+            _ => portable($($arg),*),
         }
     }};
 }

@@ -36,7 +36,7 @@ pub mod simulate;
 pub mod stop;
 pub mod track;
 
-pub use batch::{evaluate, BatchOptions, Cancelled, Kernel};
+pub use batch::{evaluate, evaluate_with, BatchOptions, Cancelled, Kernel};
 pub use control::{Control, Method};
 pub use dispatch::Isa;
 pub use observer::{NoObserver, Observer};

@@ -16,6 +16,7 @@ use crate::model::system::Params;
 use crate::model::Lane;
 #[cfg(not(target_arch = "x86_64"))]
 use crate::model::Wide;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Cases per lockstep group: the width of every x86-64 lane type (two AVX-512 registers of
 /// `f64`).
@@ -258,6 +259,9 @@ pub fn pack_group<L: GroupLane>(setups: &[Setup]) -> (Params<L>, Control<L>, Vec
 /// the lanes ([`pack_group`]); each later one takes the first lane whose case has ended.
 pub struct Queue<'a> {
     setups: &'a [Setup],
+    /// Once set, no further case is loaded: the cases in the lanes run to their end and the
+    /// queue has no outputs ([`Queue::outputs`]).
+    cancel: Option<&'a AtomicBool>,
     /// The next case to load.
     next: usize,
     /// The case in each lane and the pass it started after; `None` for padding and idle lanes.
@@ -269,11 +273,13 @@ pub struct Queue<'a> {
 }
 
 impl<'a> Queue<'a> {
-    /// The queue of `setups` (at least one), its first [`LANES`] in the lanes.
-    pub fn new(setups: &'a [Setup]) -> Self {
+    /// The queue of `setups` (at least one), its first [`LANES`] in the lanes, stopped early
+    /// by `cancel` (see [`Queue::outputs`]).
+    pub fn new(setups: &'a [Setup], cancel: Option<&'a AtomicBool>) -> Self {
         let n = setups.len().min(LANES);
         Queue {
             setups,
+            cancel,
             next: n,
             lane_case: std::array::from_fn(|l| (l < n).then_some((l, 0))),
             outputs: vec![None; setups.len()],
@@ -282,9 +288,10 @@ impl<'a> Queue<'a> {
         }
     }
 
-    /// Every case's outputs, in queue order.
-    pub fn outputs(self) -> Vec<CaseOutputs> {
-        self.outputs.into_iter().map(|o| o.expect("every case of the queue ran")).collect()
+    /// Every case's outputs, in queue order; `None` when the cancel flag stopped the queue
+    /// before every case ran.
+    pub fn outputs(self) -> Option<Vec<CaseOutputs>> {
+        self.outputs.into_iter().collect()
     }
 }
 
@@ -308,7 +315,8 @@ impl<L: GroupLane> Feed<L> for Queue<'_> {
                 self.outputs[case] = Some(unload_lane(&self.setups[case], l, track, y));
                 self.useful_lane_passes += (pass - start) as u64;
             }
-            if self.next < self.setups.len() {
+            let cancelled = self.cancel.is_some_and(|c| c.load(Ordering::Relaxed));
+            if self.next < self.setups.len() && !cancelled {
                 load_lane(&self.setups[self.next], l, p, ctl, y, track);
                 self.lane_case[l] = Some((self.next, pass));
                 self.next += 1;

@@ -3,11 +3,13 @@
 
 use super::control::Control;
 use crate::model::system::{Params, Topology};
+use std::sync::Arc;
 
 /// Everything one case needs to run.
 #[derive(Debug, Clone)]
 pub struct Setup {
-    pub topology: Topology,
+    /// The system's shape, shared by every case of a study (cloning a setup does not copy it).
+    pub topology: Arc<Topology>,
     pub params: Params<f64>,
     pub control: Control<f64>,
     /// Initial state: all bodies at x = 0; the struck car and its ladings at the struck car's

@@ -96,10 +96,17 @@ impl CaseTable {
     /// The study of case `i`.
     pub fn study(&self, base: &Study, i: usize) -> Study {
         let mut s = base.clone();
+        self.apply(&mut s, i);
+        s
+    }
+
+    /// Sets case `i`'s values into `s`: the study of case `i` when `s` is the base study or the
+    /// study of another case of this table (the same parameters are set for every case), without
+    /// copying the study.
+    pub fn apply(&self, s: &mut Study, i: usize) {
         for (c, &id) in self.ids.iter().enumerate() {
             s.set_param(id, self.columns[c][i]).expect("values were checked in CaseTable::new");
         }
-        s
     }
 
     /// The kernel input of case `i`.

@@ -14,14 +14,16 @@
 
 use super::Study;
 use crate::error::InputError;
-use crate::fit::GearFit;
+use crate::fit::{GearFit, LawOptions};
 use crate::kernel::{Control, Setup};
 use crate::model::brake;
 use crate::model::coupling::Coupling;
 use crate::model::element::{Attach, Context};
 use crate::model::gear::GearLaw;
+use crate::model::gear_surface::GearSurface;
 use crate::model::slot::Slot;
 use crate::model::system::{Params, Topology};
+use std::sync::Arc;
 
 /// The fit of a study's draft-gear loops (errors name the curve file).
 pub fn gear_fit(study: &Study) -> Result<GearFit, InputError> {
@@ -98,7 +100,36 @@ fn coupling(study: &Study, k: usize, law: &GearLaw<f64>) -> Coupling<f64> {
 
 /// Builds the case of `study` with draft-gear fit `fit`.
 pub fn setup(study: &Study, fit: &GearFit) -> Setup {
-    let topology = topology(study);
+    SetupCache::new(study, fit).setup(study)
+}
+
+/// What the cases of one study share in their set-up, built once: the topology, and the draft-gear
+/// fit's surface for the study's law options (built again only for a case whose options differ).
+/// [`SetupCache::setup`] gives exactly what [`setup`] gives for each case.
+#[derive(Debug, Clone)]
+pub struct SetupCache<'a> {
+    fit: &'a GearFit,
+    topology: Arc<Topology>,
+    surface: (LawOptions, GearSurface<f64>),
+}
+
+impl<'a> SetupCache<'a> {
+    /// The cache of the cases of `study` (and of its variants in values only) with the fit `fit`.
+    pub fn new(study: &Study, fit: &'a GearFit) -> Self {
+        let law = study.draft_gear.law;
+        SetupCache { fit, topology: Arc::new(topology(study)), surface: (law, fit.surface(&law)) }
+    }
+
+    /// The case of `study`, a variant of the cache's study in its values only.
+    pub fn setup(&mut self, study: &Study) -> Setup {
+        if self.surface.0 != study.draft_gear.law {
+            self.surface = (study.draft_gear.law, self.fit.surface(&study.draft_gear.law));
+        }
+        build(study, self.fit, &self.topology, &self.surface.1)
+    }
+}
+
+fn build(study: &Study, fit: &GearFit, topology: &Arc<Topology>, surface: &GearSurface<f64>) -> Setup {
     let line = cars(study);
     let nc = line.len();
     let mut mass_kg: Vec<f64> = line.iter().map(|c| c.0).collect();
@@ -131,7 +162,7 @@ pub fn setup(study: &Study, fit: &GearFit) -> Setup {
         elements,
         couplings: (0..nc - 1).map(|k| coupling(study, k, &law)).collect(),
         brakes: line.iter().map(|c| brake::coefficients(c.2, inv_v0_s_per_m)).collect(),
-        surface: fit.surface(&gear.law),
+        surface: *surface,
     };
     let s = &study.solver;
     let control = Control {
@@ -160,5 +191,5 @@ pub fn setup(study: &Study, fit: &GearFit) -> Setup {
         }
     }
     let loop_speed_extrapolated = fit.extrapolated(loop_speed_m_s);
-    Setup { topology, params, control, y0, loop_speed_m_s, loop_speed_extrapolated }
+    Setup { topology: Arc::clone(topology), params, control, y0, loop_speed_m_s, loop_speed_extrapolated }
 }

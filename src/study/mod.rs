@@ -25,7 +25,7 @@ pub mod random;
 mod reader;
 
 pub use cases::CaseTable;
-pub use kernel_setup::{gear_fit, setup, topology};
+pub use kernel_setup::{gear_fit, setup, topology, SetupCache};
 pub use params::{Param, ParamId};
 pub use parse::{apply_override, load_study, parse_study};
 

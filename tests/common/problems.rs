@@ -147,7 +147,7 @@ impl System {
     /// Runs with an observer.
     pub fn run_with<O: Observer<f64>>(&self, ctl: &Control<f64>, y0: &[f64], obs: &mut O) -> (CaseOutputs, Vec<f64>) {
         let s = Setup {
-            topology: self.topo.clone(),
+            topology: self.topo.clone().into(),
             params: self.p.clone(),
             control: *ctl,
             y0: y0.to_vec(),

@@ -323,3 +323,35 @@ fn a_free_latched_pair_rings_down_through_its_slack_and_rests_coupled() {
         assert!(out.work_gear_j >= 0.0 && out.energy_residual_j.abs() <= 1e-3 * out.initial_energy_j);
     }
 }
+
+/// The seed's two-car line in buff only (the coupler's default, no latching) gives, bit for bit,
+/// what it gave before cars that couple were added: the first 48 rows of the committed
+/// `results/mc/gondola_double_stack/cases.parquet` (run at 866d297, before this merge;
+/// its inputs all random) evaluated again, every output column and the status compared.
+#[test]
+fn buff_only_cases_keep_their_results_from_before_lines_of_cars() {
+    use railimpact::analysis::evaluate_table;
+    use railimpact::io::table::{read_parquet, Column};
+    use railimpact::study::load_study;
+    const ROWS: usize = 48;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let s = load_study(&root.join("studies/gondola_double_stack_mc.toml"), &[]).expect("study");
+    let stored = read_parquet(&root.join("results/mc/gondola_double_stack/cases.parquet")).expect("stored cases");
+    let stored = stored.slice(0..ROWS);
+    let inputs: Vec<String> = s.random.iter().map(|r| r.name.clone()).collect();
+    let columns: Vec<Vec<f64>> = inputs.iter().map(|n| stored.f64_column(n).expect("input column")).collect();
+    let table = CaseTable::new(&s, inputs, columns, "cases.parquet").expect("cases");
+    let ev = evaluate_table(&s, &gear_fit(&s).unwrap(), &table, &BatchOptions::default(), &|_| {}).unwrap();
+    let again = ev.table(vec![], &table);
+    assert!(again.names.len() > 20, "{:?}", again.names);
+    for (name, col) in again.names.iter().zip(&again.columns) {
+        let want = stored.column(name).unwrap_or_else(|| panic!("{name} not in the stored table"));
+        match (col, want) {
+            (Column::F64(a), Column::F64(b)) => {
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(a), bits(b), "{name}");
+            }
+            (a, b) => assert_eq!(a, b, "{name}"),
+        }
+    }
+}

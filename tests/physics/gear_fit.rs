@@ -236,3 +236,35 @@ fn force_scale_scales_every_force() {
         }
     }
 }
+
+/// The surface a coupling picks its loop from while a case runs (`GearSurface::law_at`) gives the
+/// law the impact coupling gets before the run (`GearFit::law_with`), up to rounding (the
+/// monomial conversion is applied per speed basis function there, to the blended branch here),
+/// inside and outside the tested speeds, by both speed rules, with a force scale: compared as
+/// forces along both branches, to 1e-9 of the loop's peak.
+#[test]
+fn a_couplings_surface_gives_the_impact_couplings_law() {
+    use railimpact::fit::{LawOptions, SpeedRule};
+    for (loops, name) in [(mt2(), "MT-2"), (energy_family(&[4.0, 5.0, 6.0, 7.0]), "energy family")] {
+        let fit = GearFit::fit(&loops, "test").expect("fit");
+        for options in [
+            LawOptions::SEED,
+            LawOptions { rule: SpeedRule::Energy, ..LawOptions::SEED },
+            LawOptions { rule: SpeedRule::Energy, force_scale: 0.8, travel_exponent: Some(1.1) },
+        ] {
+            let surface = fit.surface(&options);
+            for kmh in [2.0, 4.0, 5.0, 5.7, 6.5, 7.0, 8.0, 9.3, 12.9] {
+                let want = fit.law_with(kmh * KMH, &options, Some(0.09), 5e8, 1e-3);
+                let got = surface.law_at(kmh * KMH, &want);
+                let peak = gear_force(&want, 1.0 / want.inv_travel_ref_per_m, 1.0).abs();
+                for i in 0..=40 {
+                    let x = i as f64 / 40.0 * 1.2 / want.inv_travel_ref_per_m;
+                    for v in [1.0, -1.0] {
+                        let (a, b) = (gear_force(&want, x, v), gear_force(&got, x, v));
+                        assert!((a - b).abs() <= 1e-9 * peak, "{name} {options:?} {kmh} km/h, {x} m, {v}: {a} vs {b}");
+                    }
+                }
+            }
+        }
+    }
+}

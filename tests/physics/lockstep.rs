@@ -149,3 +149,42 @@ fn a_cancelled_batch_stops_starting_chunks_and_returns_no_outputs() {
     assert_eq!(cancelled.err(), Some(railimpact::kernel::Cancelled));
     assert_eq!(ran.load(Ordering::Relaxed), 16, "one chunk of 16 ran, then none started");
 }
+
+/// Within a chunk, a queue whose cancel flag is set (here while its cases are built, before it
+/// runs) loads no case past those in its lanes and the batch returns `Cancelled`: a Ctrl-C
+/// waits for at most the cases in the lanes, not for a chunk of slow cases. The scalar path
+/// starts no further case either.
+#[test]
+fn a_cancelled_queue_takes_no_further_case() {
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    use std::sync::Arc;
+    let (s, fit) = study();
+    let t = random_cases(&s, 64, 12);
+    for kernel in [Kernel::Lanes, Kernel::Scalar] {
+        let flag = Arc::new(AtomicBool::new(false));
+        let opts = BatchOptions {
+            kernel,
+            chunk_cases: 64,
+            cancel: Some(flag.clone()),
+            ..BatchOptions::with_threads(Some(1)).expect("pool")
+        };
+        let (built, reported) = (AtomicUsize::new(0), AtomicUsize::new(0));
+        let cancelled = evaluate(
+            t.len(),
+            |i| {
+                if built.fetch_add(1, Ordering::Relaxed) == 20 {
+                    flag.store(true, Ordering::Relaxed);
+                }
+                t.setup(&s, &fit, i)
+            },
+            |i| t.columns[0][i],
+            &opts,
+            |k| {
+                reported.fetch_add(k, Ordering::Relaxed);
+            },
+        );
+        assert_eq!(cancelled.err(), Some(railimpact::kernel::Cancelled), "{kernel:?}");
+        assert_eq!(built.load(Ordering::Relaxed), 64, "{kernel:?}: the chunk's cases were built");
+        assert_eq!(reported.load(Ordering::Relaxed), 0, "{kernel:?}: the chunk did not finish");
+    }
+}

@@ -61,6 +61,7 @@ pub fn check<L: Lane>(width: usize, pack: impl Fn(&[f64]) -> L, unpack: impl Fn(
         same("min", &unpack(x.min(y)), &each(&|p, q| Lane::min(p, q)));
         same("max", &unpack(x.max(y)), &each(&|p, q| Lane::max(p, q)));
         same("abs", &unpack(x.abs()), &each(&|p, _| Lane::abs(p)));
+        same("powf", &unpack(x.powf(y)), &each(&|p, q| p.powf(q)));
         same("splat", &unpack(L::splat(a[0])), &vec![a[0]; width]);
         same("gt", &mask_bits(x.gt(y)), &bool_each(&|p, q| p > q));
         same("le", &mask_bits(x.le(y)), &bool_each(&|p, q| p <= q));
