@@ -59,25 +59,28 @@ fn write_csv(t: &CaseTable, path: &Path) {
     std::fs::write(path, text).expect("write the case table");
 }
 
-/// The in-process split of one evaluation, printed: setup, kernel, output (µs per case of the
-/// workers' summed time, and of wall time for the output), utilisation and ISA.
+/// The in-process split of one evaluation, printed: setup and kernel (µs per case of the workers'
+/// summed time), the output table and its Parquet encoding (wall time), utilisation and ISA.
 fn split(label: &str, s: &Study, fit: &GearFit, t: &CaseTable, threads: usize) {
     let stats = Arc::new(BatchStats::default());
     let opts = BatchOptions { stats: Some(stats.clone()), ..BatchOptions::with_threads(Some(threads)).unwrap() };
     let began = Instant::now();
     let ev = evaluate_table(s, fit, t, &opts, &|_| {}).expect("no cancel flag");
     let evaluated = Instant::now();
-    let bytes = to_parquet(&ev.table(vec![], t)).expect("encode").len();
-    let output_s = evaluated.elapsed().as_secs_f64();
+    let table = ev.table(vec![], t);
+    let tabled = Instant::now();
+    let bytes = to_parquet(&table).expect("encode").len();
+    let (table_s, encode_s) = ((tabled - evaluated).as_secs_f64(), tabled.elapsed().as_secs_f64());
     let (setup_s, kernel_s) = stats.setup_and_kernel_s();
     let per = |x: f64| 1e6 * x / t.len() as f64;
     println!(
         "{label}: in process {:.1} us/case wall; setup {:.2}, kernel {:.1} us/case (workers' time); \
-         output {:.2} us/case ({bytes} bytes of Parquet); utilisation {:.1} %; {} not ok; ISA {}",
+         output table {:.2}, Parquet encoding {:.2} us/case ({bytes} bytes); utilisation {:.1} %; {} not ok; ISA {}",
         per((evaluated - began).as_secs_f64()),
         per(setup_s),
         per(kernel_s),
-        per(output_s),
+        per(table_s),
+        per(encode_s),
         100.0 * stats.utilisation(),
         ev.not_ok(),
         Isa::detect().as_str(),

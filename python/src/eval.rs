@@ -71,8 +71,10 @@ pub fn evaluate_into(
     let ev = evaluate(py, s, &table, threads)?;
     let mut values = Vec::with_capacity(n * picks.len());
     let mut codes = Vec::with_capacity(n);
+    let mut v = Vec::with_capacity(known.len());
     for o in &ev.outputs {
-        let v = o.values(&topo);
+        v.clear();
+        o.each_value(&topo, &mut |x| v.push(x));
         values.extend(picks.iter().map(|&c| v[c]));
         codes.push(Status::ALL.iter().position(|&x| x == o.status).unwrap_or(0) as u8);
     }

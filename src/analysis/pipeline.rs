@@ -89,7 +89,20 @@ impl Evaluated {
     pub fn column(&self, name: &str) -> Vec<f64> {
         let names = CaseOutputs::column_names(&self.topology);
         match names.iter().position(|n| n == name) {
-            Some(c) => self.outputs.iter().map(|o| o.values(&self.topology)[c]).collect(),
+            Some(c) => self
+                .outputs
+                .iter()
+                .map(|o| {
+                    let (mut k, mut x) = (0, f64::NAN);
+                    o.each_value(&self.topology, &mut |v| {
+                        if k == c {
+                            x = v;
+                        }
+                        k += 1;
+                    });
+                    x
+                })
+                .collect(),
             None => vec![f64::NAN; self.outputs.len()],
         }
     }

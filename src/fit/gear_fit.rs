@@ -99,20 +99,68 @@ pub fn bernstein(n: usize, t: f64) -> Vec<f64> {
 }
 
 fn binomial(n: usize, k: usize) -> f64 {
-    (0..k).fold(1.0, |acc, i| acc * (n - i) as f64 / (i + 1) as f64)
+    if n < BINOMIAL_TABLE && k <= n {
+        BINOMIALS[n][k]
+    } else {
+        binomial_fold(n, k)
+    }
 }
+
+/// `C(n, k)` as the product `Π (n − i)/(i + 1)` in this order (the table below holds the same
+/// values: Rust evaluates `f64` arithmetic in a constant exactly as at run time).
+const fn binomial_fold(n: usize, k: usize) -> f64 {
+    let mut acc = 1.0;
+    let mut i = 0;
+    while i < k {
+        acc = acc * (n - i) as f64 / (i + 1) as f64;
+        i += 1;
+    }
+    acc
+}
+
+/// Rows of the binomial table: up to the gear's degree and the fit's speed degree, with room.
+const BINOMIAL_TABLE: usize = 17;
+/// `C(n, k)` for `n < BINOMIAL_TABLE`, computed at compile time: the law of every case is
+/// converted to monomial form, and the divisions of the fold were most of its set-up time.
+const BINOMIALS: [[f64; BINOMIAL_TABLE]; BINOMIAL_TABLE] = {
+    let mut t = [[0.0; BINOMIAL_TABLE]; BINOMIAL_TABLE];
+    let mut n = 0;
+    while n < BINOMIAL_TABLE {
+        let mut k = 0;
+        while k <= n {
+            t[n][k] = binomial_fold(n, k);
+            k += 1;
+        }
+        n += 1;
+    }
+    t
+};
 
 /// Monomial coefficients (ascending) of `Σ c_j B_j^n(t)`.
 pub fn bernstein_to_monomial(c: &[f64]) -> Vec<f64> {
+    let mut m = vec![0.0; c.len()];
+    monomial_into(c, &mut m);
+    m
+}
+
+/// [`bernstein_to_monomial`] into `m` (of `c`'s length, zeroed), without allocating.
+fn monomial_into(c: &[f64], m: &mut [f64]) {
     let n = c.len() - 1;
-    let mut m = vec![0.0; n + 1];
     for (j, &cj) in c.iter().enumerate() {
         for i in 0..=(n - j) {
             let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
             m[j + i] += sign * cj * binomial(n, j) * binomial(n - j, i);
         }
     }
-    m
+}
+
+/// [`bernstein`] of degree `n <= MAX_SPEED_DEGREE` without allocating: the first `n + 1`.
+fn speed_basis(n: usize, t: f64) -> [f64; MAX_SPEED_DEGREE + 1] {
+    let mut b = [0.0; MAX_SPEED_DEGREE + 1];
+    for (j, bj) in b.iter_mut().enumerate().take(n + 1) {
+        *bj = binomial(n, j) * t.powi(j as i32) * (1.0 - t).powi((n - j) as i32);
+    }
+    b
 }
 
 /// Design-matrix entry of increment `i` at normalised travel `xi`: `Σ_{j>=i} B_j(min(ξ, 1))`
@@ -200,14 +248,15 @@ impl GearFit {
     }
 
     fn travel_ref(&self, u: f64) -> f64 {
-        bernstein(self.speed_degree, u).iter().zip(&self.travel_ref_m).map(|(b, x)| b * x).sum()
+        let b = speed_basis(self.speed_degree, u);
+        b[..=self.speed_degree].iter().zip(&self.travel_ref_m).map(|(b, x)| b * x).sum()
     }
 
     /// Bernstein coefficients in `ξ` of one branch at normalised speed `u`.
-    fn branch_at(&self, a: &[f64], u: f64) -> Vec<f64> {
-        let bu = bernstein(self.speed_degree, u);
+    fn branch_at(&self, a: &[f64], u: f64) -> [f64; GEAR_COEFFS] {
+        let bu = speed_basis(self.speed_degree, u);
         let kk = self.speed_degree + 1;
-        (0..GEAR_COEFFS).map(|j| (0..kk).map(|k| a[j * kk + k] * bu[k]).sum()).collect()
+        std::array::from_fn(|j| (0..kk).map(|k| a[j * kk + k] * bu[k]).sum())
     }
 
     /// The tested travel `x_ref` at impact speed `speed_m_s` (m).
@@ -277,9 +326,10 @@ impl GearFit {
         switching_speed_m_s: f64,
     ) -> GearLaw<f64> {
         let u = self.normalised_speed(speed_m_s);
-        let to_array = |c: &[f64]| -> [f64; GEAR_COEFFS] {
-            let m = bernstein_to_monomial(c);
-            std::array::from_fn(|j| m[j])
+        let to_array = |c: &[f64; GEAR_COEFFS]| -> [f64; GEAR_COEFFS] {
+            let mut m = [0.0; GEAR_COEFFS];
+            monomial_into(c, &mut m);
+            m
         };
         let load = self.branch_at(&self.load_n, u);
         let unload = self.branch_at(&self.unload_n, u);
@@ -365,5 +415,25 @@ impl GearFit {
     /// The largest relative residual over all branches.
     pub fn worst_relative_residual(&self) -> f64 {
         self.residuals.iter().map(BranchResidual::max_relative).fold(0.0, f64::max)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{BINOMIALS, BINOMIAL_TABLE};
+    use std::hint::black_box;
+
+    /// The compile-time table holds, bit for bit, what the fold gives at run time (so every
+    /// law converted with it is the one converted before it existed).
+    #[test]
+    fn the_binomial_table_is_the_fold_at_run_time() {
+        assert_eq!(BINOMIALS.len(), BINOMIAL_TABLE);
+        for (n, row) in BINOMIALS.iter().enumerate() {
+            for (k, &c) in row.iter().enumerate().take(n + 1) {
+                let (n_, k_) = (black_box(n), black_box(k));
+                let fold = (0..k_).fold(1.0, |acc, i| acc * (n_ - i) as f64 / (i + 1) as f64);
+                assert_eq!(c.to_bits(), fold.to_bits(), "C({n}, {k})");
+            }
+        }
     }
 }

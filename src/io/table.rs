@@ -181,12 +181,19 @@ pub fn outputs_table(
         t.push(n.clone(), Column::F64(c.clone()));
     }
     let names = CaseOutputs::column_names(topo);
-    let rows: Vec<Vec<f64>> = outputs.iter().map(|o| o.values(topo)).collect();
-    for (c, name) in names.iter().enumerate() {
+    let mut columns: Vec<Vec<f64>> = names.iter().map(|_| Vec::with_capacity(outputs.len())).collect();
+    for o in outputs {
+        let mut c = 0;
+        o.each_value(topo, &mut |v| {
+            columns[c].push(v);
+            c += 1;
+        });
+    }
+    for (name, column) in names.into_iter().zip(columns) {
         if name == "steps" {
-            t.push(name.clone(), Column::U64(outputs.iter().map(|o| o.steps).collect()));
+            t.push(name, Column::U64(outputs.iter().map(|o| o.steps).collect()));
         } else {
-            t.push(name.clone(), Column::F64(rows.iter().map(|r| r[c]).collect()));
+            t.push(name, Column::F64(column));
         }
     }
     t.push("status", Column::Str(outputs.iter().map(|o| o.status.as_str().to_string()).collect()));

@@ -201,65 +201,73 @@ impl CaseOutputs {
     /// The numeric column names of a case of `topo`, in the documented order.
     pub fn column_names(topo: &Topology) -> Vec<String> {
         let mut names = Vec::new();
-        CaseOutputs::zero(topo).visit(topo, &mut |n, _| names.push(n));
+        CaseOutputs::zero(topo).visit(topo, &mut |n, _| names.push(n()));
         names
     }
 
     /// Numeric outputs as `(column name, value)`, in the documented order (`status` excluded).
     pub fn numeric_columns(&self, topo: &Topology) -> Vec<(String, f64)> {
         let mut c = Vec::new();
-        self.visit(topo, &mut |n, v| c.push((n, v)));
+        self.visit(topo, &mut |n, v| c.push((n(), v)));
         c
     }
 
     /// The numeric values alone, in the order of [`CaseOutputs::column_names`].
     pub fn values(&self, topo: &Topology) -> Vec<f64> {
         let mut c = Vec::new();
-        self.visit(topo, &mut |_, v| c.push(v));
+        self.each_value(topo, &mut |v| c.push(v));
         c
     }
 
-    fn visit(&self, topo: &Topology, f: &mut dyn FnMut(String, f64)) {
-        let per_lading = |f: &mut dyn FnMut(String, f64), stem: &str, v: &[f64]| {
+    /// Calls `f` on each numeric value, in the order of [`CaseOutputs::column_names`], without
+    /// allocating.
+    pub fn each_value(&self, topo: &Topology, f: &mut dyn FnMut(f64)) {
+        self.visit(topo, &mut |_, v| f(v));
+    }
+
+    /// Calls `f(name, value)` for every numeric output in the documented order; `name` makes the
+    /// column name when called (per-case values need no names: [`CaseOutputs::each_value`]).
+    fn visit(&self, topo: &Topology, f: &mut dyn FnMut(&dyn Fn() -> String, f64)) {
+        let per_lading = |f: &mut dyn FnMut(&dyn Fn() -> String, f64), stem: &str, v: &[f64]| {
             for (j, x) in v.iter().enumerate() {
-                f(format!("{stem}_{}_m", j + 1), *x);
+                f(&|| format!("{stem}_{}_m", j + 1), *x);
             }
         };
         per_lading(f, "slip_lading", &self.slip_lading_m);
         per_lading(f, "slip_on_support", &self.slip_on_support_m);
         per_lading(f, "final_slip_lading", &self.final_slip_lading_m);
         per_lading(f, "final_slip_on_support", &self.final_slip_on_support_m);
-        f("max_gear_travel_m".into(), self.max_gear_travel_m);
-        f("peak_coupler_force_n".into(), self.peak_coupler_force_n);
+        f(&|| "max_gear_travel_m".into(), self.max_gear_travel_m);
+        f(&|| "peak_coupler_force_n".into(), self.peak_coupler_force_n);
         for (b, a) in self.peak_accel_m_s2.iter().enumerate() {
-            f(format!("peak_accel_{}_m_s2", topo.body_name(b)), *a);
+            f(&|| format!("peak_accel_{}_m_s2", topo.body_name(b)), *a);
         }
-        f("energy_residual_j".into(), self.energy_residual_j);
-        f("initial_energy_j".into(), self.initial_energy_j);
-        f("end_time_s".into(), self.end_time_s);
-        f("steps".into(), self.steps as f64);
+        f(&|| "energy_residual_j".into(), self.energy_residual_j);
+        f(&|| "initial_energy_j".into(), self.initial_energy_j);
+        f(&|| "end_time_s".into(), self.end_time_s);
+        f(&|| "steps".into(), self.steps as f64);
         per_lading(f, "slip_towards_impact_lading", &self.slip_towards_impact_m);
         per_lading(f, "slip_away_from_impact_lading", &self.slip_away_from_impact_m);
-        f("work_gear_j".into(), self.work_gear_j);
-        f("work_friction_j".into(), self.work_friction_j);
-        f("work_damping_j".into(), self.work_damping_j);
-        f("work_lashing_break_j".into(), self.work_lashing_break_j);
-        f("loop_speed_extrapolated".into(), flag(self.loop_speed_extrapolated));
-        f("gear_solid".into(), flag(self.gear_solid));
+        f(&|| "work_gear_j".into(), self.work_gear_j);
+        f(&|| "work_friction_j".into(), self.work_friction_j);
+        f(&|| "work_damping_j".into(), self.work_damping_j);
+        f(&|| "work_lashing_break_j".into(), self.work_lashing_break_j);
+        f(&|| "loop_speed_extrapolated".into(), flag(self.loop_speed_extrapolated));
+        f(&|| "gear_solid".into(), flag(self.gear_solid));
         for (e, slot) in topo.elements.iter().enumerate() {
             for out in slot.outputs {
                 match out {
-                    Output::PeakForce => f(format!("peak_force_{}_n", slot.name), self.element_peak_force_n[e]),
-                    Output::Broken => f(format!("broken_{}", slot.name), flag(self.element_broken[e])),
+                    Output::PeakForce => f(&|| format!("peak_force_{}_n", slot.name), self.element_peak_force_n[e]),
+                    Output::Broken => f(&|| format!("broken_{}", slot.name), flag(self.element_broken[e])),
                 }
             }
         }
         if topo.per_coupling_outputs {
-            f("work_brake_j".into(), self.work_brake_j);
+            f(&|| "work_brake_j".into(), self.work_brake_j);
             for i in 0..self.coupling_peak_buff_force_n.len() {
-                f(format!("peak_coupler_force_{}_n", i + 1), self.coupling_peak_buff_force_n[i]);
-                f(format!("peak_draft_force_{}_n", i + 1), self.coupling_peak_draft_force_n[i]);
-                f(format!("max_gear_travel_{}_m", i + 1), self.coupling_max_travel_m[i]);
+                f(&|| format!("peak_coupler_force_{}_n", i + 1), self.coupling_peak_buff_force_n[i]);
+                f(&|| format!("peak_draft_force_{}_n", i + 1), self.coupling_peak_draft_force_n[i]);
+                f(&|| format!("max_gear_travel_{}_m", i + 1), self.coupling_max_travel_m[i]);
             }
         }
     }

@@ -28,6 +28,9 @@ const _: () = assert!(LANES == crate::model::lane::simd_x86::WIDTH);
 pub trait GroupLane: Lane {
     fn from_array(a: [f64; LANES]) -> Self;
     fn to_array(self) -> [f64; LANES];
+    /// The lanes in place (plain memory access, no vector instruction).
+    fn lanes(&self) -> &[f64; LANES];
+    fn lanes_mut(&mut self) -> &mut [f64; LANES];
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -39,6 +42,14 @@ impl<T: crate::model::lane::simd_x86::Pack> GroupLane for T {
     #[inline(always)]
     fn to_array(self) -> [f64; LANES] {
         T::to_array(self)
+    }
+    #[inline(always)]
+    fn lanes(&self) -> &[f64; LANES] {
+        T::lanes(self)
+    }
+    #[inline(always)]
+    fn lanes_mut(&mut self) -> &mut [f64; LANES] {
+        T::lanes_mut(self)
     }
 }
 
@@ -52,20 +63,28 @@ impl GroupLane for Wide<LANES> {
     fn to_array(self) -> [f64; LANES] {
         self.0
     }
+    #[inline(always)]
+    fn lanes(&self) -> &[f64; LANES] {
+        &self.0
+    }
+    #[inline(always)]
+    fn lanes_mut(&mut self) -> &mut [f64; LANES] {
+        &mut self.0
+    }
 }
 
-/// `v` with lane `l` set to `x`.
+/// Sets lane `l` of `v` to `x`. Loading and unloading cases go through these two, one value at
+/// a time: as scalar memory accesses they need no vector instruction, so they cost the same
+/// whether or not the caller was compiled for the lane type's ISA (the queue's refill is not).
 #[inline(always)]
-fn with_lane<L: GroupLane>(v: L, l: usize, x: f64) -> L {
-    let mut a = v.to_array();
-    a[l] = x;
-    L::from_array(a)
+fn set_lane<L: GroupLane>(v: &mut L, l: usize, x: f64) {
+    v.lanes_mut()[l] = x;
 }
 
 /// Lane `l` of `v`.
 #[inline(always)]
-fn lane<L: GroupLane>(v: L, l: usize) -> f64 {
-    v.to_array()[l]
+fn lane<L: GroupLane>(v: &L, l: usize) -> f64 {
+    v.lanes()[l]
 }
 
 /// Calls `f` on every lane value of `p` with the matching value of the one-case `s`, in one
@@ -185,20 +204,20 @@ fn load_lane<L: GroupLane>(
     y: &mut [L],
     track: &mut Track<L>,
 ) {
-    params_pairs(p, &s.params, |v, x| *v = with_lane(*v, l, x));
-    control_pairs(ctl, &s.control, |v, x| *v = with_lane(*v, l, x));
+    params_pairs(p, &s.params, |v, x| set_lane(v, l, x));
+    control_pairs(ctl, &s.control, |v, x| set_lane(v, l, x));
     for (v, &x) in y.iter_mut().zip(&s.y0) {
-        *v = with_lane(*v, l, x);
+        set_lane(v, l, x);
     }
     let mut fresh = Track::new(&s.topology, &s.params, &s.y0);
-    track_pairs(track, &mut fresh, |v, x| *v = with_lane(*v, l, *x));
+    track_pairs(track, &mut fresh, |v, x| set_lane(v, l, *x));
 }
 
 /// The outputs of the case in lane `l` from its track and state.
 fn unload_lane<L: GroupLane>(s: &Setup, l: usize, track: &mut Track<L>, y: &[L]) -> CaseOutputs {
     let mut t = Track::new(&s.topology, &s.params, &s.y0);
-    track_pairs(track, &mut t, |v, x| *x = lane(*v, l));
-    let y: Vec<f64> = y.iter().map(|&v| lane(v, l)).collect();
+    track_pairs(track, &mut t, |v, x| *x = lane(v, l));
+    let y: Vec<f64> = y.iter().map(|v| lane(v, l)).collect();
     CaseOutputs::from_track(s, &t, &y)
 }
 

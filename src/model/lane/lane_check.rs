@@ -103,6 +103,16 @@ mod x86 {
 
     fn check_pack<L: Pack>() {
         check::<L>(WIDTH, |a| L::from_array(std::array::from_fn(|l| a[l])), |w| w.to_array().to_vec());
+        // The lanes as memory are the array, in order, and a store into one lane changes that
+        // lane alone.
+        let a: [f64; WIDTH] = std::array::from_fn(|l| l as f64 + 0.5);
+        let mut v = L::from_array(a);
+        assert_eq!(*v.lanes(), a);
+        for l in 0..WIDTH {
+            v.lanes_mut()[l] = -(l as f64);
+            let want: [f64; WIDTH] = std::array::from_fn(|k| if k <= l { -(k as f64) } else { a[k] });
+            assert_eq!(v.to_array(), want, "after a store into lane {l}");
+        }
     }
 
     #[target_feature(enable = "avx2,avx")]

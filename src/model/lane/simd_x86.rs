@@ -30,6 +30,31 @@ pub const WIDTH: usize = 16;
 pub trait Pack: Lane {
     fn from_array(a: [f64; WIDTH]) -> Self;
     fn to_array(self) -> [f64; WIDTH];
+    /// The lanes in place, as memory: plain loads and stores, no vector instruction, so a case
+    /// is loaded into or read out of one lane at the cost of a scalar access.
+    fn lanes(&self) -> &[f64; WIDTH];
+    fn lanes_mut(&mut self) -> &mut [f64; WIDTH];
+}
+
+/// The lanes of a `repr(transparent)` array of `WIDTH / n` registers of `n` `f64` each, as
+/// memory. Sound for any value and any CPU: the register types are plain data of `f64` lanes in
+/// memory order (what `loadu`/`storeu` read and write), every bit pattern is a valid `f64`, the
+/// sizes are equal (checked where it is used) and `f64`'s alignment is at most the registers'.
+macro_rules! lanes_as_memory {
+    () => {
+        #[inline(always)]
+        fn lanes(&self) -> &[f64; WIDTH] {
+            const { assert!(core::mem::size_of::<Self>() == core::mem::size_of::<[f64; WIDTH]>()) };
+            // SAFETY: see `lanes_as_memory`.
+            unsafe { &*(self as *const Self).cast::<[f64; WIDTH]>() }
+        }
+        #[inline(always)]
+        fn lanes_mut(&mut self) -> &mut [f64; WIDTH] {
+            const { assert!(core::mem::size_of::<Self>() == core::mem::size_of::<[f64; WIDTH]>()) };
+            // SAFETY: see `lanes_as_memory`.
+            unsafe { &mut *(self as *mut Self).cast::<[f64; WIDTH]>() }
+        }
+    };
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -37,6 +62,7 @@ pub trait Pack: Lane {
 
 /// Sixteen lanes in two AVX-512 registers (two independent dependency chains per operation).
 #[derive(Debug, Clone, Copy)]
+#[repr(transparent)]
 pub struct Avx512([__m512d; 2]);
 
 impl Avx512 {
@@ -170,6 +196,7 @@ impl Pack for Avx512 {
         }
         a
     }
+    lanes_as_memory!();
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -186,6 +213,7 @@ macro_rules! multi_register_lane {
     ) => {
         /// Sixteen lanes in several registers.
         #[derive(Debug, Clone, Copy)]
+        #[repr(transparent)]
         pub struct $name([$reg; $n]);
 
         impl $name {
@@ -319,6 +347,7 @@ macro_rules! multi_register_lane {
                 }
                 a
             }
+            lanes_as_memory!();
         }
     };
 }
