@@ -105,6 +105,7 @@ fn bench(c: &mut Criterion) {
                 continue;
             }
             let (s, fit, t) = cases(study, n);
+            let path = root().join(study).display().to_string();
             let csv = dir.path().join(format!("{label}_{n}.csv"));
             write_csv(&t, &csv);
             let mut g = c.benchmark_group(format!("{label}_{n}_cases"));
@@ -114,7 +115,7 @@ fn bench(c: &mut Criterion) {
                 split(&format!("{label} {n} cases, {threads} threads"), &s, &fit, &t, threads);
                 let th = threads.to_string();
                 let eval = |bin: &Path| {
-                    let args = [study, "--cases", &csv.display().to_string(), "--out", &out("eval.parquet")];
+                    let args = ["eval", &path, "--cases", &csv.display().to_string(), "--out", &out("eval.parquet")];
                     let mut args: Vec<String> = args.iter().map(|a| a.to_string()).collect();
                     args.extend(["--threads".into(), th.clone(), "--quiet".into()]);
                     run(bin, &args);
@@ -123,7 +124,7 @@ fn bench(c: &mut Criterion) {
                 if let (Some(base), true) = (&baseline, study == GONDOLA && n == 100_000) {
                     g.bench_function(format!("baseline_eval_{threads}_threads"), |b| b.iter(|| eval(base)));
                 }
-                let args: Vec<String> = [study, "--samples", &n.to_string(), "--seed", "2026", "--threads", &th]
+                let args: Vec<String> = ["run", &path, "--samples", &n.to_string(), "--seed", "2026", "--threads", &th]
                     .iter()
                     .map(|a| a.to_string())
                     .chain(["--out".into(), out("run"), "--quiet".into()])
