@@ -15,6 +15,7 @@ use railimpact::analysis::mc::{self, checkpoint};
 use railimpact::analysis::{rare as rare_mod, sensitivity as sens};
 use std::path::PathBuf;
 use std::sync::atomic::Ordering;
+use std::sync::mpsc::RecvTimeoutError;
 use std::time::Duration;
 
 /// How often the waiting thread checks for signals.
@@ -39,18 +40,31 @@ pub(crate) fn released<T: Send>(
     let pool = batch.pool.clone().expect("a pool of this process");
     let cancel = batch.cancel.clone().expect("a cancel flag of its own");
     let (ran, interrupt) = std::thread::scope(|scope| {
-        let worker = scope.spawn(|| std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| pool.install(f))));
+        // The worker sends its result the moment it has one, so the wait below ends then, not at
+        // the next poll (a short evaluation would otherwise wait up to POLL for nothing).
+        let (done, mut result) = std::sync::mpsc::channel();
+        scope.spawn(move || {
+            let ran = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| pool.install(f)));
+            let _ = done.send(ran);
+        });
         let mut interrupt = None;
-        while !worker.is_finished() {
-            py.detach(|| std::thread::sleep(POLL));
+        let ran = loop {
+            // The receiver is moved into the wait and back (it is Send, not Sync).
+            let (got, back) = py.detach(move || (result.recv_timeout(POLL), result));
+            result = back;
+            match got {
+                Ok(ran) => break ran,
+                Err(RecvTimeoutError::Timeout) => {}
+                Err(RecvTimeoutError::Disconnected) => break Err(Box::new("the worker ended without a result") as _),
+            }
             if interrupt.is_none() {
                 if let Err(e) = py.check_signals() {
                     cancel.store(true, Ordering::Relaxed);
                     interrupt = Some(e);
                 }
             }
-        }
-        (py.detach(|| worker.join()).unwrap_or_else(Err), interrupt)
+        };
+        (ran, interrupt)
     });
     if let Some(e) = interrupt {
         return Err(e);
