@@ -324,24 +324,16 @@ fn a_free_latched_pair_rings_down_through_its_slack_and_rests_coupled() {
     }
 }
 
-/// The seed's two-car line in buff only (the coupler's default, no latching) gives, bit for bit,
-/// what it gave before cars that couple were added: the first 48 rows of the committed
-/// `results/mc/gondola_double_stack/cases.parquet` (run at 866d297, before this merge;
-/// its inputs all random) evaluated again, every output column and the status compared.
-#[test]
-fn buff_only_cases_keep_their_results_from_before_lines_of_cars() {
+/// Evaluates the inputs of the first `rows` of `stored` (a `cases.parquet`) on study `s` and
+/// asserts that every output column and the status are the stored ones, bit for bit.
+fn assert_cases_unchanged(s: &Study, stored: &Path, rows: usize) {
     use railimpact::analysis::evaluate_table;
     use railimpact::io::table::{read_parquet, Column};
-    use railimpact::study::load_study;
-    const ROWS: usize = 48;
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let s = load_study(&root.join("studies/gondola_double_stack_mc.toml"), &[]).expect("study");
-    let stored = read_parquet(&root.join("results/mc/gondola_double_stack/cases.parquet")).expect("stored cases");
-    let stored = stored.slice(0..ROWS);
+    let stored = read_parquet(stored).expect("stored cases").slice(0..rows);
     let inputs: Vec<String> = s.random.iter().map(|r| r.name.clone()).collect();
     let columns: Vec<Vec<f64>> = inputs.iter().map(|n| stored.f64_column(n).expect("input column")).collect();
-    let table = CaseTable::new(&s, inputs, columns, "cases.parquet").expect("cases");
-    let ev = evaluate_table(&s, &gear_fit(&s).unwrap(), &table, &BatchOptions::default(), &|_| {}).unwrap();
+    let table = CaseTable::new(s, inputs, columns, "cases.parquet").expect("cases");
+    let ev = evaluate_table(s, &gear_fit(s).unwrap(), &table, &BatchOptions::default(), &|_| {}).unwrap();
     let again = ev.table(vec![], &table);
     assert!(again.names.len() > 20, "{:?}", again.names);
     for (name, col) in again.names.iter().zip(&again.columns) {
@@ -354,4 +346,29 @@ fn buff_only_cases_keep_their_results_from_before_lines_of_cars() {
             (a, b) => assert_eq!(a, b, "{name}"),
         }
     }
+}
+
+/// The seed's two-car line in buff only (the coupler's default, no latching) gives, bit for bit,
+/// what it gave before cars that couple were added: the first 48 rows of the committed
+/// `results/mc/gondola_double_stack/cases.parquet` (run at 866d297, before this merge;
+/// its inputs all random) evaluated again, every output column and the status compared.
+#[test]
+fn buff_only_cases_keep_their_results_from_before_lines_of_cars() {
+    use railimpact::study::load_study;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let s = load_study(&root.join("studies/gondola_double_stack_mc.toml"), &[]).expect("study");
+    assert_cases_unchanged(&s, &root.join("results/mc/gondola_double_stack/cases.parquet"), 48);
+}
+
+/// The same for a securement study with breakable direct lashings: the study file as it stood
+/// before lines of cars (no `[coupler]`: buff only) and the first 48 of the cases it gave then
+/// (`tests/fixtures/securement_direct_before_lines.*`).
+#[test]
+fn buff_only_securement_cases_keep_their_results_from_before_lines_of_cars() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let fixture = root.join("tests/fixtures/securement_direct_before_lines");
+    let text = std::fs::read_to_string(fixture.with_extension("toml")).expect("fixture study");
+    let s = parse_study(&text, "securement_direct_before_lines.toml", &root.join("studies"), &[]).expect("study");
+    assert!(!s.coupler.latching, "the old study is buff only");
+    assert_cases_unchanged(&s, &fixture.with_extension("parquet"), 48);
 }
