@@ -2,7 +2,9 @@
 //! impact speed (the only continuous random input) and a discrete upper lading mass beside it: the
 //! lower lading's slip grows with speed, so P(slip > s) = Σ_m w_m P(V > v*_m), v*_m the speed whose
 //! slip is s at mass m (found by repeated 32-point sections of a bracket on the deterministic model).
-//! Coarse step (h = 1e-4 s) and a 1 s horizon keep it fast; the answer is computed at the same step.
+//! The adaptive method (the default; a few hundred steps per case where RK4 at h = 1e-4 s, which this
+//! file used before, takes up to 10 000) and a 1 s horizon keep it fast; the answer is computed by
+//! the same model.
 
 use railimpact::analysis::mc::{self, McOptions};
 use railimpact::analysis::rare::{self, RareOptions, RareRun};
@@ -27,7 +29,7 @@ fn sets() -> Vec<String> {
             "{MASS}={{ dist = \"discrete\", values = [{:.1}, {:.1}], weights = [0.5, 0.5] }}",
             MASSES_T[0], MASSES_T[1]
         ),
-        "solver.step_s=1e-4".into(),
+        "solver.method=\"adaptive\"".into(),
         "solver.t_end_s=1.0".into(),
     ]
 }
