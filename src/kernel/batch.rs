@@ -10,7 +10,8 @@
 //! outputs are bit-for-bit those of the scalar path, whatever the ISA, the thread count or the
 //! group a case falls in. Memory is bounded per chunk: a chunk's setups are built when it starts
 //! and only its per-case outputs are kept. A batch given a cancel flag ([`BatchOptions::cancel`])
-//! starts no chunk once the flag is set and returns [`Cancelled`] instead of outputs.
+//! starts no chunk once the flag is set, a running chunk's lanes take no further case, and the
+//! batch returns [`Cancelled`] instead of outputs.
 
 use super::dispatch::{on_isa, Isa};
 use super::observer::NoObserver;
@@ -63,8 +64,9 @@ pub struct BatchOptions {
     /// Where to count the lanes' passes and the workers' time (for the benchmarks' utilisation
     /// and split, [`BatchStats`]); `None`: not counted.
     pub stats: Option<Arc<BatchStats>>,
-    /// Set from another thread to stop the batch: chunks not yet started do not run and the
-    /// batch returns [`Cancelled`] (the Python package sets it on Ctrl-C). `None`: never.
+    /// Set from another thread to stop the batch: chunks not yet started do not run, running
+    /// ones load no further case into their lanes, and the batch returns [`Cancelled`] (the
+    /// Python package sets it on Ctrl-C). `None`: never.
     pub cancel: Option<Arc<AtomicBool>>,
 }
 
@@ -113,8 +115,7 @@ impl BatchOptions {
 }
 
 /// Runs `setups` (of one topology) in the [`LANES`] lanes of the best lane type `isa` allows on
-/// this CPU, each lane taking the next case when its case ends; returns their outputs in order
-/// and adds the lane passes to `stats`.
+/// this CPU, each lane taking the next case when its case ends; returns their outputs in order.
 pub fn run_group(setups: &[Setup], isa: Isa) -> Vec<CaseOutputs> {
     run_queue(setups, isa, None, None).expect("a queue without a cancel flag runs every case")
 }

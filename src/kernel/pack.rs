@@ -278,8 +278,8 @@ pub fn pack_group<L: GroupLane>(setups: &[Setup]) -> (Params<L>, Control<L>, Vec
 /// the lanes ([`pack_group`]); each later one takes the first lane whose case has ended.
 pub struct Queue<'a> {
     setups: &'a [Setup],
-    /// Once set, no further case is loaded: the cases in the lanes run to their end and the
-    /// queue has no outputs ([`Queue::outputs`]).
+    /// Once set, no further case is loaded: the cases in the lanes run to their end and, if
+    /// cases were left unloaded, the queue has no outputs ([`Queue::outputs`]).
     cancel: Option<&'a AtomicBool>,
     /// The next case to load.
     next: usize,

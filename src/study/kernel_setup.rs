@@ -105,7 +105,9 @@ pub fn setup(study: &Study, fit: &GearFit) -> Setup {
 
 /// What the cases of one study share in their set-up, built once: the topology, and the draft-gear
 /// fit's surface for the study's law options (built again only for a case whose options differ).
-/// [`SetupCache::setup`] gives exactly what [`setup`] gives for each case.
+/// [`SetupCache::setup`] gives exactly what [`setup`] gives for each case that is a variant of
+/// the cache's study in values only (the topology is the cache's study's, as the output columns
+/// are: `crate::analysis::evaluate_studies`).
 #[derive(Debug, Clone)]
 pub struct SetupCache<'a> {
     fit: &'a GearFit,
