@@ -195,6 +195,19 @@ fn track_pairs<L: GroupLane>(t: &mut Track<L>, s: &mut Track<f64>, mut f: impl F
     }
 }
 
+/// A one-case track and state reused for every case a group loads and unloads, so that moving
+/// a case into or out of a lane allocates nothing.
+struct Scratch {
+    track: Track<f64>,
+    y: Vec<f64>,
+}
+
+impl Scratch {
+    fn new(s: &Setup) -> Self {
+        Scratch { track: Track::new(&s.topology, &s.params, &s.y0), y: s.y0.clone() }
+    }
+}
+
 /// Loads case `s` into lane `l`: its parameters, control, initial state and a fresh track.
 fn load_lane<L: GroupLane>(
     s: &Setup,
@@ -203,22 +216,24 @@ fn load_lane<L: GroupLane>(
     ctl: &mut Control<L>,
     y: &mut [L],
     track: &mut Track<L>,
+    scratch: &mut Scratch,
 ) {
     params_pairs(p, &s.params, |v, x| set_lane(v, l, x));
     control_pairs(ctl, &s.control, |v, x| set_lane(v, l, x));
     for (v, &x) in y.iter_mut().zip(&s.y0) {
         set_lane(v, l, x);
     }
-    let mut fresh = Track::new(&s.topology, &s.params, &s.y0);
-    track_pairs(track, &mut fresh, |v, x| set_lane(v, l, *x));
+    scratch.track.reset(&s.topology, &s.params, &s.y0);
+    track_pairs(track, &mut scratch.track, |v, x| set_lane(v, l, *x));
 }
 
-/// The outputs of the case in lane `l` from its track and state.
-fn unload_lane<L: GroupLane>(s: &Setup, l: usize, track: &mut Track<L>, y: &[L]) -> CaseOutputs {
-    let mut t = Track::new(&s.topology, &s.params, &s.y0);
-    track_pairs(track, &mut t, |v, x| *x = lane(v, l));
-    let y: Vec<f64> = y.iter().map(|v| lane(v, l)).collect();
-    CaseOutputs::from_track(s, &t, &y)
+/// The outputs of the case in lane `l` from its track and state (every field of the scratch
+/// track is overwritten by the lane's).
+fn unload_lane<L: GroupLane>(s: &Setup, l: usize, track: &mut Track<L>, y: &[L], scratch: &mut Scratch) -> CaseOutputs {
+    track_pairs(track, &mut scratch.track, |v, x| *x = lane(v, l));
+    scratch.y.clear();
+    scratch.y.extend(y.iter().map(|v| lane(v, l)));
+    CaseOutputs::from_track(s, &scratch.track, &scratch.y)
 }
 
 /// The lanes of a mask, as booleans.
@@ -268,8 +283,9 @@ pub fn pack_group<L: GroupLane>(setups: &[Setup]) -> (Params<L>, Control<L>, Vec
     let mut y: Vec<L> = first.y0.iter().map(splat).collect();
     let mut track = Track::new(&first.topology, &p, &y);
     let n = setups.len().min(LANES);
+    let mut scratch = Scratch::new(first);
     for l in 0..LANES {
-        load_lane(&setups[l.min(n - 1)], l, &mut p, &mut ctl, &mut y, &mut track);
+        load_lane(&setups[l.min(n - 1)], l, &mut p, &mut ctl, &mut y, &mut track, &mut scratch);
     }
     (p, ctl, y, track)
 }
@@ -281,6 +297,7 @@ pub struct Queue<'a> {
     /// Once set, no further case is loaded: the cases in the lanes run to their end and, if
     /// cases were left unloaded, the queue has no outputs ([`Queue::outputs`]).
     cancel: Option<&'a AtomicBool>,
+    scratch: Scratch,
     /// The next case to load.
     next: usize,
     /// The case in each lane and the pass it started after; `None` for padding and idle lanes.
@@ -299,6 +316,7 @@ impl<'a> Queue<'a> {
         Queue {
             setups,
             cancel,
+            scratch: Scratch::new(&setups[0]),
             next: n,
             lane_case: std::array::from_fn(|l| (l < n).then_some((l, 0))),
             outputs: vec![None; setups.len()],
@@ -331,12 +349,12 @@ impl<L: GroupLane> Feed<L> for Queue<'_> {
                 continue;
             }
             if let Some((case, start)) = self.lane_case[l].take() {
-                self.outputs[case] = Some(unload_lane(&self.setups[case], l, track, y));
+                self.outputs[case] = Some(unload_lane(&self.setups[case], l, track, y, &mut self.scratch));
                 self.useful_lane_passes += (pass - start) as u64;
             }
             let cancelled = self.cancel.is_some_and(|c| c.load(Ordering::Relaxed));
             if self.next < self.setups.len() && !cancelled {
-                load_lane(&self.setups[self.next], l, p, ctl, y, track);
+                load_lane(&self.setups[self.next], l, p, ctl, y, track, &mut self.scratch);
                 self.lane_case[l] = Some((self.next, pass));
                 self.next += 1;
                 refilled[l] = 1.0;

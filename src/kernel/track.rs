@@ -69,8 +69,8 @@ impl<L: Lane> Track<L> {
     #[inline(always)]
     pub fn new(topo: &Topology, p: &Params<L>, y0: &[L]) -> Self {
         let z = L::splat(0.0);
-        Track {
-            status: L::splat(code::RUNNING),
+        let mut t = Track {
+            status: z,
             steps: z,
             rest_steps: z,
             max_slip_lading_m: vec![z; topo.n_ladings()],
@@ -87,13 +87,53 @@ impl<L: Lane> Track<L> {
             peak_element_force_n: vec![z; topo.n_elements()],
             broken: vec![z; topo.n_elements()],
             work_break_j: z,
-            initial_energy_j: mechanical_energy(topo, p, y0),
+            initial_energy_j: z,
             energy_residual_j: z,
             time_s: z,
             rest_time_s: z,
             rejected: z,
             collapsed: z,
+        };
+        t.reset(topo, p, y0);
+        t
+    }
+
+    /// In place, the track [`Track::new`] gives for a fresh case of the same topology, without
+    /// allocating (a queue reuses one track to load each case into its lane).
+    #[inline(always)]
+    pub fn reset(&mut self, topo: &Topology, p: &Params<L>, y0: &[L]) {
+        let z = L::splat(0.0);
+        self.status = L::splat(code::RUNNING);
+        for x in [
+            &mut self.steps,
+            &mut self.rest_steps,
+            &mut self.max_gear_travel_m,
+            &mut self.peak_coupler_force_n,
+            &mut self.loop_extrapolated,
+            &mut self.work_break_j,
+            &mut self.energy_residual_j,
+            &mut self.time_s,
+            &mut self.rest_time_s,
+            &mut self.rejected,
+            &mut self.collapsed,
+        ] {
+            *x = z;
         }
+        for v in [
+            &mut self.max_slip_lading_m,
+            &mut self.max_towards_impact_m,
+            &mut self.max_away_from_impact_m,
+            &mut self.max_slip_on_support_m,
+            &mut self.peak_buff_force_n,
+            &mut self.peak_draft_force_n,
+            &mut self.max_coupling_travel_m,
+            &mut self.peak_accel_m_s2,
+            &mut self.peak_element_force_n,
+            &mut self.broken,
+        ] {
+            v.fill(z);
+        }
+        self.initial_energy_j = mechanical_energy(topo, p, y0);
     }
 
     /// The lanes whose case is still running.
