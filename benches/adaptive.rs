@@ -27,8 +27,7 @@ fn gondola(set: &[&str]) -> (Study, GearFit, CaseTable) {
     let fit = GearFit::fit(&s.draft_gear.loops, "mt2").expect("fit");
     let design = s.design(2026, CASES).expect("design");
     let ids: Vec<u64> = (0..CASES as u64).collect();
-    let names = s.random.iter().map(|r| r.name.clone()).collect();
-    let t = CaseTable::new(&s, names, design.columns(&ids), "gondola").expect("cases");
+    let t = CaseTable::new(&s, design.names.clone(), design.columns(&ids), "gondola").expect("cases");
     (s, fit, t)
 }
 

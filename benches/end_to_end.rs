@@ -42,8 +42,7 @@ fn cases(study: &str, n: usize) -> (Study, GearFit, CaseTable) {
     let fit = GearFit::fit(&s.draft_gear.loops, "curves").expect("fit");
     let design = s.design(2026, n).expect("design");
     let ids: Vec<u64> = (0..n as u64).collect();
-    let names = s.random.iter().map(|r| r.name.clone()).collect();
-    let t = CaseTable::new(&s, names, design.columns(&ids), "design").expect("cases");
+    let t = CaseTable::new(&s, design.names.clone(), design.columns(&ids), "design").expect("cases");
     (s, fit, t)
 }
 
