@@ -10,6 +10,7 @@ use railimpact::io::trace::TraceRecorder;
 use railimpact::io::write_table;
 use railimpact::kernel::{simulate_with, BatchOptions, Isa, Kernel, NoObserver};
 use railimpact::study::{curves::KMH, gear_fit, load_study, setup, CaseTable};
+use rayon::prelude::*;
 use std::path::Path;
 use std::time::Instant;
 
@@ -431,9 +432,15 @@ pub fn eval(
     let ev = evaluate_table(&study, &fit, &table, &opts, &|k| bar.inc(k))?;
     let seconds = started.elapsed().as_secs_f64();
     bar.finish();
-    write_table(out, &ev.table(Vec::new(), &table))?;
+    // The output columns, their Parquet encoding and the freeing of the per-case outputs run on
+    // the batch's workers: on the main thread alone they were a fifth of a 2-thread run.
+    opts.install(|| -> anyhow::Result<()> {
+        write_table(out, &ev.table(Vec::new(), &table))?;
+        Ok(())
+    })?;
+    let (steps, not_ok) = (ev.steps(), ev.not_ok());
+    opts.install(|| ev.outputs.into_par_iter().for_each(drop));
     if !quiet {
-        let (steps, not_ok) = (ev.steps(), ev.not_ok());
         eprintln!(
             "{n} cases ({not_ok} not ok) in {seconds:.3} s: {:.1} cases/s, {:.3e} case-steps/s ({} kernel, {}); wrote {}",
             n as f64 / seconds,

@@ -16,6 +16,7 @@ use crate::kernel::{evaluate_with, BatchOptions, Cancelled, CaseOutputs, Status}
 use crate::model::system::Topology;
 use crate::study::curves::KMH;
 use crate::study::{topology, CaseTable, SetupCache, Study};
+use rayon::prelude::*;
 
 /// The evaluated cases of one table.
 #[derive(Debug, Clone)]
@@ -53,13 +54,18 @@ pub fn evaluate_studies(
     batch: &BatchOptions,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<Evaluated, Cancelled> {
-    let mut s = study.clone();
-    let impact_speed_kmh: Vec<f64> = (0..n)
-        .map(|i| {
-            case(&mut s, i);
-            (s.striking_car.speed_m_s - s.struck_car.speed_m_s) / KMH
-        })
-        .collect();
+    let impact_speed_kmh: Vec<f64> = batch.install(|| {
+        (0..n)
+            .into_par_iter()
+            .map_init(
+                || study.clone(),
+                |s, i| {
+                    case(s, i);
+                    (s.striking_car.speed_m_s - s.struck_car.speed_m_s) / KMH
+                },
+            )
+            .collect()
+    });
     let init = || (study.clone(), SetupCache::new(study, fit));
     let make = |(s, cache): &mut (Study, SetupCache<'_>), i: usize| {
         case(s, i);

@@ -9,9 +9,12 @@ use crate::model::system::Topology;
 use arrow_array::RecordBatch;
 use arrow_array::{ArrayRef, Float64Array, StringArray, UInt64Array};
 use arrow_schema::{DataType, Field, Schema};
+use parquet::arrow::arrow_writer::{compute_leaves, ArrowColumnChunk, ArrowRowGroupWriterFactory};
 use parquet::arrow::ArrowWriter;
 use parquet::basic::Compression;
 use parquet::file::properties::WriterProperties;
+use parquet::file::writer::SerializedFileWriter;
+use rayon::prelude::*;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -117,11 +120,18 @@ fn record_batch(schema: &Arc<Schema>, t: &Table) -> Result<RecordBatch, parquet:
 }
 
 /// A Parquet file written a row group at a time (Snappy-compressed), so that a table larger than
-/// memory can be streamed out: every [`ParquetSink::write_group`] is one row group.
+/// memory can be streamed out: every [`ParquetSink::write_group`] is one row group (or more, past
+/// the writer's row limit per group, as `ArrowWriter` splits it).
+///
+/// The columns of a group are encoded in parallel, on the current rayon pool, with arrow-rs's
+/// low-level column writers (the pattern of the example at `ArrowColumnWriter`), then appended in
+/// schema order: the bytes are those `ArrowWriter::write` gives, whatever the thread count.
 pub struct ParquetSink<W: std::io::Write + Send> {
     schema: Arc<Schema>,
     names: Vec<String>,
-    writer: ArrowWriter<W>,
+    writer: SerializedFileWriter<W>,
+    factory: ArrowRowGroupWriterFactory,
+    max_group_rows: usize,
 }
 
 impl<W: std::io::Write + Send> ParquetSink<W> {
@@ -129,8 +139,11 @@ impl<W: std::io::Write + Send> ParquetSink<W> {
     pub fn new(out: W, template: &Table) -> Result<Self, parquet::errors::ParquetError> {
         let schema = schema_of(template);
         let props = WriterProperties::builder().set_compression(Compression::SNAPPY).build();
-        let writer = ArrowWriter::try_new(out, schema.clone(), Some(props))?;
-        Ok(ParquetSink { schema, names: template.names.clone(), writer })
+        let max_group_rows = props.max_row_group_row_count().unwrap_or(usize::MAX).max(1);
+        // ArrowWriter writes the file's header and the Arrow schema into its metadata; what is
+        // left of it is its file writer and its factory of column writers.
+        let (writer, factory) = ArrowWriter::try_new(out, schema.clone(), Some(props))?.into_serialized_writer()?;
+        Ok(ParquetSink { schema, names: template.names.clone(), writer, factory, max_group_rows })
     }
 
     /// Writes `t` (the template's columns) as one row group.
@@ -138,11 +151,38 @@ impl<W: std::io::Write + Send> ParquetSink<W> {
         if t.names != self.names {
             return Err(parquet::errors::ParquetError::General("a row group with other columns".into()));
         }
-        if t.rows() == 0 {
-            return Ok(());
+        let batch = record_batch(&self.schema, t)?;
+        let mut start = 0;
+        while start < batch.num_rows() {
+            let rows = self.max_group_rows.min(batch.num_rows() - start);
+            self.write_rows(&batch.slice(start, rows))?;
+            start += rows;
         }
-        self.writer.write(&record_batch(&self.schema, t)?)?;
-        self.writer.flush()
+        Ok(())
+    }
+
+    /// One row group of `batch`'s rows: each column encoded on its own rayon task.
+    fn write_rows(&mut self, batch: &RecordBatch) -> Result<(), parquet::errors::ParquetError> {
+        let index = self.writer.flushed_row_groups().len();
+        let writers = self.factory.create_column_writers(index)?;
+        let fields = self.schema.fields();
+        // One leaf per column: every column is flat (Float64, UInt64, Utf8).
+        let chunks: Vec<Result<ArrowColumnChunk, _>> = writers
+            .into_par_iter()
+            .enumerate()
+            .map(|(c, mut w)| {
+                for leaf in compute_leaves(&fields[c], batch.column(c))? {
+                    w.write(&leaf)?;
+                }
+                w.close()
+            })
+            .collect();
+        let mut group = self.writer.next_row_group()?;
+        for chunk in chunks {
+            chunk?.append_to_row_group(&mut group)?;
+        }
+        group.close()?;
+        Ok(())
     }
 
     /// Writes the footer and hands back the output.
@@ -169,7 +209,12 @@ pub fn write_table(path: &Path, t: &Table) -> Result<()> {
     write_atomic(path, &bytes)
 }
 
-/// Input columns followed by every per-case output and `status`, one row per case.
+/// Cases per task when the output columns are filled in parallel.
+const OUTPUT_CHUNK_CASES: usize = 4096;
+
+/// Input columns followed by every per-case output and `status`, one row per case. The output
+/// columns are filled a chunk of cases per rayon task (on the current pool), then joined in case
+/// order: the same columns whatever the thread count.
 pub fn outputs_table(
     topo: &Topology,
     input_names: &[String],
@@ -181,14 +226,30 @@ pub fn outputs_table(
         t.push(n.clone(), Column::F64(c.clone()));
     }
     let names = CaseOutputs::column_names(topo);
-    let mut columns: Vec<Vec<f64>> = names.iter().map(|_| Vec::with_capacity(outputs.len())).collect();
-    for o in outputs {
-        let mut c = 0;
-        o.each_value(topo, &mut |v| {
-            columns[c].push(v);
-            c += 1;
-        });
-    }
+    let parts: Vec<Vec<Vec<f64>>> = outputs
+        .par_chunks(OUTPUT_CHUNK_CASES)
+        .map(|chunk| {
+            let mut columns: Vec<Vec<f64>> = names.iter().map(|_| Vec::with_capacity(chunk.len())).collect();
+            for o in chunk {
+                let mut c = 0;
+                o.each_value(topo, &mut |v| {
+                    columns[c].push(v);
+                    c += 1;
+                });
+            }
+            columns
+        })
+        .collect();
+    let columns: Vec<Vec<f64>> = (0..names.len())
+        .into_par_iter()
+        .map(|c| {
+            let mut column = Vec::with_capacity(outputs.len());
+            for part in &parts {
+                column.extend_from_slice(&part[c]);
+            }
+            column
+        })
+        .collect();
     for (name, column) in names.into_iter().zip(columns) {
         if name == "steps" {
             t.push(name, Column::U64(outputs.iter().map(|o| o.steps).collect()));

@@ -108,6 +108,15 @@ impl BatchOptions {
         Ok(BatchOptions { pool, ..Default::default() })
     }
 
+    /// Runs `f` in the batch's pool (rayon's global pool without one), so that the parallel work
+    /// around a batch (its pre-pass, its output columns) uses the same `--threads` as the batch.
+    pub fn install<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
+        match &self.pool {
+            Some(pool) => pool.install(f),
+            None => f(),
+        }
+    }
+
     /// Whether the cancel flag is set.
     pub fn cancelled(&self) -> bool {
         self.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed))
@@ -221,7 +230,8 @@ where
     let mut order: Vec<usize> = (0..n).collect();
     if opts.sort_by_key {
         let keys: Vec<f64> = (0..n).map(&key).collect();
-        order.sort_by(|&a, &b| keys[a].total_cmp(&keys[b]).then(a.cmp(&b)));
+        // A total order (ties by case index): the same permutation on any number of threads.
+        opts.install(|| order.par_sort_unstable_by(|&a, &b| keys[a].total_cmp(&keys[b]).then(a.cmp(&b))));
     }
     let isa = opts.isa.unwrap_or_else(Isa::detect);
     let threads = opts.pool.as_ref().map_or_else(rayon::current_num_threads, |p| p.current_num_threads());
@@ -255,11 +265,10 @@ where
             })
             .collect()
     };
-    let chunks = match &opts.pool {
-        Some(pool) => pool.install(work),
-        None => work(),
-    };
-    let chunks = chunks.ok_or(Cancelled)?;
+    let chunks = opts.install(work).ok_or(Cancelled)?;
+    if !opts.sort_by_key {
+        return Ok(chunks.into_iter().flatten().collect());
+    }
     let mut out: Vec<Option<CaseOutputs>> = vec![None; n];
     for (&i, o) in order.iter().zip(chunks.into_iter().flatten()) {
         out[i] = Some(o);
