@@ -351,3 +351,66 @@ fn cases_not_settled_exceed_what_their_maxima_passed_and_the_rest_is_undecided()
         assert!(row.exceed_count as f64 / row.n as f64 <= p && p <= row.probability_conservative, "at {th}: bounds");
     }
 }
+
+/// `ParquetSink` encodes a group's columns in parallel; its bytes must be those of arrow-rs's
+/// own `ArrowWriter` (one `write` and `flush` per group) on any number of threads.
+#[test]
+fn parquet_files_are_arrow_writers_bytes_on_any_thread_count() {
+    use arrow_array::{ArrayRef, Float64Array, RecordBatch, StringArray, UInt64Array};
+    use parquet::arrow::ArrowWriter;
+    use parquet::basic::Compression;
+    use parquet::file::properties::WriterProperties;
+    use railimpact::io::table::ParquetSink;
+    use railimpact::io::Table;
+    use std::sync::Arc;
+
+    // Repeated values (dictionary pages), distinct ones (plain fallback), integers and text.
+    let group = |rows: usize, seed: u64| {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut t = Table::default();
+        t.push("x_m", Column::F64((0..rows).map(|_| (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64).collect()));
+        t.push("level_n", Column::F64((0..rows).map(|i| (i % 7) as f64).collect()));
+        t.push("steps", Column::U64((0..rows).map(|i| i as u64 * 3).collect()));
+        t.push("status", Column::Str((0..rows).map(|i| ["ok", "unstable"][i % 2].to_string()).collect()));
+        t
+    };
+    let groups = [group(3000, 1), group(17, 2), group(2500, 3)];
+    let reference = {
+        let batch = |t: &Table| {
+            let arrays: Vec<ArrayRef> = t
+                .columns
+                .iter()
+                .map(|c| -> ArrayRef {
+                    match c {
+                        Column::F64(v) => Arc::new(Float64Array::from(v.clone())),
+                        Column::U64(v) => Arc::new(UInt64Array::from(v.clone())),
+                        Column::Str(v) => Arc::new(StringArray::from(v.clone())),
+                    }
+                })
+                .collect();
+            RecordBatch::try_from_iter(t.names.iter().cloned().zip(arrays)).unwrap()
+        };
+        let props = WriterProperties::builder().set_compression(Compression::SNAPPY).build();
+        let mut w = ArrowWriter::try_new(Vec::new(), batch(&groups[0]).schema(), Some(props)).unwrap();
+        for g in &groups {
+            w.write(&batch(g)).unwrap();
+            w.flush().unwrap();
+        }
+        w.into_inner().unwrap()
+    };
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let bytes = pool.install(|| {
+            let mut sink = ParquetSink::new(Vec::new(), &groups[0]).unwrap();
+            for g in &groups {
+                sink.write_group(g).unwrap();
+            }
+            sink.finish().unwrap()
+        });
+        assert!(bytes == reference, "{threads} threads: {} bytes, ArrowWriter {}", bytes.len(), reference.len());
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("one.parquet");
+        std::fs::write(&file, pool.install(|| to_parquet(&groups[0]).unwrap())).unwrap();
+        assert!(read_parquet(&file).unwrap() == groups[0], "{threads} threads: read back");
+    }
+}
