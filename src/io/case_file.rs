@@ -53,9 +53,9 @@ pub fn parse_csv(text: &str, file: &str) -> Result<RawCases, InputError> {
             let problem = FileProblem::TooManyCells { limit_cells: CASE_TABLE_MAX_CELLS };
             return Err(InputError::File { file: file.to_string(), problem });
         }
-        let cells: Vec<&str> = line.split(',').map(str::trim).collect();
+        let mut cells = line.split(',').map(str::trim);
         for (c, name) in names.iter().enumerate() {
-            let cell = cells.get(c).copied().unwrap_or("");
+            let cell = cells.next().unwrap_or("");
             let bad = |reason: &str| InputError::BadRow {
                 file: file.to_string(),
                 row: r + 1,
@@ -68,8 +68,14 @@ pub fn parse_csv(text: &str, file: &str) -> Result<RawCases, InputError> {
             }
             columns[c].push(cell.parse::<f64>().map_err(|_| bad("not a number"))?);
         }
-        if cells.len() > names.len() {
-            return Err(table(format!("row {}: {} fields, the header has {}", r + 1, cells.len(), names.len())));
+        let extra = cells.count();
+        if extra > 0 {
+            return Err(table(format!(
+                "row {}: {} fields, the header has {}",
+                r + 1,
+                names.len() + extra,
+                names.len()
+            )));
         }
     }
     Ok((names, columns))

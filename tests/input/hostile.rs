@@ -361,3 +361,17 @@ fn titles_cannot_break_the_markdown_reports() {
     let md = std::fs::read_to_string(p.join("s/report.md")).unwrap();
     assert!(md.starts_with("# Sensitivity report: a \\| b # not a heading\n"), "{md}");
 }
+
+#[test]
+fn a_case_row_with_too_many_or_too_few_fields_is_refused_naming_it() {
+    use railimpact::io::case_file::parse_csv;
+    let err = |text: &str| parse_csv(text, "cases.csv").err().map(|e| e.to_string()).unwrap_or_default();
+    let ok = parse_csv("a, b\n1, 2\n\n3,4\n", "cases.csv").expect("a valid table");
+    assert_eq!(ok, (vec!["a".to_string(), "b".to_string()], vec![vec![1.0, 3.0], vec![2.0, 4.0]]));
+    let long = err("a,b\n1,2\n3,4,5,6\n");
+    assert!(long.contains("cases.csv") && long.contains("row 2: 4 fields, the header has 2"), "{long}");
+    let short = err("a,b\n1,2\n3\n");
+    assert!(short.contains("cases.csv") && short.contains("row 2") && short.contains("missing value"), "{short}");
+    let bad = err("a,b\n1,x\n");
+    assert!(bad.contains("row 1") && bad.contains("not a number") && bad.contains('x'), "{bad}");
+}
