@@ -10,7 +10,6 @@ use railimpact::io::trace::TraceRecorder;
 use railimpact::io::write_table;
 use railimpact::kernel::{simulate_with, BatchOptions, Isa, Kernel, NoObserver};
 use railimpact::study::{curves::KMH, gear_fit, load_study, setup, CaseTable};
-use rayon::prelude::*;
 use std::path::Path;
 use std::time::Instant;
 
@@ -432,14 +431,17 @@ pub fn eval(
     let ev = evaluate_table(&study, &fit, &table, &opts, &|k| bar.inc(k))?;
     let seconds = started.elapsed().as_secs_f64();
     bar.finish();
-    // The output columns, their Parquet encoding and the freeing of the per-case outputs run on
-    // the batch's workers: on the main thread alone they were a fifth of a 2-thread run.
+    // The output columns and their Parquet encoding run on the batch's workers: on the main thread
+    // alone they were a fifth of a 2-thread run.
     opts.install(|| -> anyhow::Result<()> {
         write_table(out, &ev.table(Vec::new(), &table))?;
         Ok(())
     })?;
     let (steps, not_ok) = (ev.steps(), ev.not_ok());
-    opts.install(|| ev.outputs.into_par_iter().for_each(drop));
+    // The process ends after this command: its memory goes back at once, so the per-case outputs
+    // (a dozen vectors each) are not freed one by one (`free` was about a tenth of the profile of
+    // an eval of 1e5 cases with a short end time, most of it these).
+    std::mem::forget(ev);
     if !quiet {
         eprintln!(
             "{n} cases ({not_ok} not ok) in {seconds:.3} s: {:.1} cases/s, {:.3e} case-steps/s ({} kernel, {}); wrote {}",
