@@ -17,9 +17,12 @@ from conftest import STUDIES, run_cli, same_bits
 
 STUDY = STUDIES / "paper_case1.toml"
 COLUMNS = ["striking_car.speed_kmh", "lading.lower.mu", "lading.upper.mass_t", "solver.t_end_s"]
+# Cases per table: enough for every lane of a few queues and both statuses; RK4 at the paper's
+# step costs about 2 ms per case, and each test evaluates the table once or more.
+N = 200
 
 
-def cases(n: int = 1000, seed: int = 7) -> np.ndarray:
+def cases(n: int = N, seed: int = 7) -> np.ndarray:
     """n cases of paper case 1 at 4-9 km/h; one in ten with t_end 0.2 s, too short to settle
     (status not_settled)."""
     rng = np.random.default_rng(seed)
@@ -62,7 +65,7 @@ def test_dict_pyarrow_polars_pandas_give_the_same_bits(study: railimpact.Study, 
 def test_result_reads_in_polars_and_pandas(study: railimpact.Study, reference: pa.Table) -> None:
     t = study.evaluate(cases(), COLUMNS)
     assert t.column_names == reference.column_names
-    assert len(t) == t.num_rows == 1000
+    assert len(t) == t.num_rows == N
     df = pl.DataFrame(t)
     pdf = pd.DataFrame(pa.table(t).to_pandas())
     assert df.columns == list(pdf.columns) == reference.column_names
@@ -76,7 +79,7 @@ def test_result_reads_in_polars_and_pandas(study: railimpact.Study, reference: p
 def test_status_round_trips(study: railimpact.Study, reference: pa.Table) -> None:
     status = reference.column("status").to_pylist()
     assert set(status) >= {"ok", "not_settled"}, "the cases cover two statuses"
-    assert [s for i, s in enumerate(status) if i % 10 == 3] == ["not_settled"] * 100
+    assert [s for i, s in enumerate(status) if i % 10 == 3] == ["not_settled"] * (N // 10)
     outputs = [n for n in study.output_names() if n != "steps"]
     y, got = study.evaluate_array(cases(), COLUMNS, outputs, return_status=True)
     assert list(got) == status
