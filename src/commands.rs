@@ -431,8 +431,9 @@ pub fn eval(
     let ev = evaluate_table(&study, &fit, &table, &opts, &|k| bar.inc(k))?;
     let seconds = started.elapsed().as_secs_f64();
     bar.finish();
-    // The output columns and their Parquet encoding run on the batch's workers: on the main thread
-    // alone they were a fifth of a 2-thread run.
+    // The output columns and their Parquet encoding run on the batch's workers (`perf` of a short
+    // 2-thread eval: the main thread's share of the samples fell from 37 % to 16 % with this and
+    // the unfreed outputs below).
     opts.install(|| -> anyhow::Result<()> {
         write_table(out, &ev.table(Vec::new(), &table))?;
         Ok(())
