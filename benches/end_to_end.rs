@@ -8,7 +8,8 @@
 //! Beside each end-to-end figure, printed before it, the same cases in process and the split
 //! of the workers' time: building the cases' setups, the kernel (packing and unpacking
 //! included), and making and encoding the output table; the lanes' utilisation (lane passes
-//! that advanced a case over all run); the ISA the kernel ran with.
+//! that advanced a case over all run); the ISA the kernel ran with. First, once, the same split
+//! for 1e4 gondola cases on RK4 (the study's 1e-5 s step), for RK4's lane utilisation.
 //!
 //! The eval cases are the study's own design (seed 2026) written to a CSV once. The securement
 //! study at 1e5 cases (about a minute per sample) runs only with `RAILIMPACT_BENCH_FULL=1`.
@@ -66,9 +67,10 @@ fn split(label: &str, s: &Study, fit: &GearFit, t: &CaseTable, threads: usize) {
     let began = Instant::now();
     let ev = evaluate_table(s, fit, t, &opts, &|_| {}).expect("no cancel flag");
     let evaluated = Instant::now();
-    let table = ev.table(vec![], t);
+    // In the batch's pool, as `eval` makes and encodes them.
+    let table = opts.install(|| ev.table(vec![], t));
     let tabled = Instant::now();
-    let bytes = to_parquet(&table).expect("encode").len();
+    let bytes = opts.install(|| to_parquet(&table)).expect("encode").len();
     let (table_s, encode_s) = ((tabled - evaluated).as_secs_f64(), tabled.elapsed().as_secs_f64());
     let (setup_s, kernel_s) = stats.setup_and_kernel_s();
     let per = |x: f64| 1e6 * x / t.len() as f64;
@@ -98,6 +100,11 @@ fn bench(c: &mut Criterion) {
     let full = std::env::var_os("RAILIMPACT_BENCH_FULL").is_some();
     let dir = tempfile::tempdir().expect("temporary folder");
     let out = |name: &str| dir.path().join(name).display().to_string();
+    // RK4's lane utilisation with every input random, at a size where the queues are long
+    // (in process only: about 1 ms per case at the study's 1e-5 s step).
+    let (mut s, fit, t) = cases(GONDOLA, 10_000);
+    s.solver.method = railimpact::kernel::Method::Rk4;
+    split("gondola 10000 cases, RK4, 2 threads", &s, &fit, &t, 2);
     for (study, label) in [(GONDOLA, "gondola"), (SECUREMENT, "securement")] {
         for n in [1_000, 10_000, 100_000] {
             if study == SECUREMENT && n == 100_000 && !full {
