@@ -101,7 +101,7 @@ fn bench(c: &mut Criterion) {
     let dir = tempfile::tempdir().expect("temporary folder");
     let out = |name: &str| dir.path().join(name).display().to_string();
     // RK4's lane utilisation with every input random, at a size where the queues are long
-    // (in process only: about 1 ms per case at the study's 1e-5 s step).
+    // (in process only: about 5 ms of worker time per case at the study's 1e-5 s step).
     let (mut s, fit, t) = cases(GONDOLA, 10_000);
     s.solver.method = railimpact::kernel::Method::Rk4;
     split("gondola 10000 cases, RK4, 2 threads", &s, &fit, &t, 2);

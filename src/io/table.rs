@@ -104,6 +104,11 @@ fn schema_of(t: &Table) -> Arc<Schema> {
     Arc::new(Schema::new(fields))
 }
 
+/// A table as one Arrow record batch, with the schema its Parquet files have.
+pub fn arrow_batch(t: &Table) -> Result<RecordBatch, parquet::errors::ParquetError> {
+    record_batch(&schema_of(t), t)
+}
+
 fn record_batch(schema: &Arc<Schema>, t: &Table) -> Result<RecordBatch, parquet::errors::ParquetError> {
     let arrays: Vec<ArrayRef> = t
         .columns

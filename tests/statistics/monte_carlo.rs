@@ -356,13 +356,11 @@ fn cases_not_settled_exceed_what_their_maxima_passed_and_the_rest_is_undecided()
 /// own `ArrowWriter` (one `write` and `flush` per group) on any number of threads.
 #[test]
 fn parquet_files_are_arrow_writers_bytes_on_any_thread_count() {
-    use arrow_array::{ArrayRef, Float64Array, RecordBatch, StringArray, UInt64Array};
     use parquet::arrow::ArrowWriter;
     use parquet::basic::Compression;
     use parquet::file::properties::WriterProperties;
-    use railimpact::io::table::ParquetSink;
+    use railimpact::io::table::{arrow_batch, ParquetSink};
     use railimpact::io::Table;
-    use std::sync::Arc;
 
     // Repeated values (dictionary pages), distinct ones (plain fallback), integers and text.
     let group = |rows: usize, seed: u64| {
@@ -376,20 +374,7 @@ fn parquet_files_are_arrow_writers_bytes_on_any_thread_count() {
     };
     let groups = [group(3000, 1), group(17, 2), group(2500, 3)];
     let reference = {
-        let batch = |t: &Table| {
-            let arrays: Vec<ArrayRef> = t
-                .columns
-                .iter()
-                .map(|c| -> ArrayRef {
-                    match c {
-                        Column::F64(v) => Arc::new(Float64Array::from(v.clone())),
-                        Column::U64(v) => Arc::new(UInt64Array::from(v.clone())),
-                        Column::Str(v) => Arc::new(StringArray::from(v.clone())),
-                    }
-                })
-                .collect();
-            RecordBatch::try_from_iter(t.names.iter().cloned().zip(arrays)).unwrap()
-        };
+        let batch = |t: &Table| arrow_batch(t).unwrap();
         let props = WriterProperties::builder().set_compression(Compression::SNAPPY).build();
         let mut w = ArrowWriter::try_new(Vec::new(), batch(&groups[0]).schema(), Some(props)).unwrap();
         for g in &groups {
