@@ -11,7 +11,13 @@
 //!    `tolerance_m` for positions and `tolerance_m / VELOCITY_TIME_S` for velocities, is taken in
 //!    the max norm; the step is accepted where it is <= 1 (and the proposal finite). A rejected
 //!    lane keeps its state and retries with a smaller `h`; an ended lane is masked. The new `h`
-//!    is `h · clamp(0.9 err^(−1/3), 0.2, 5)` (no growth after a rejection), at most `max_step_s`.
+//!    is `h · clamp(0.9 err^(−1/3), 0.2, 5)` (no growth after a rejection), at most
+//!    [`MOVING_MAX_STEP_S`]; a step from a start where the rest criterion holds is at most
+//!    `max_step_s` (a quarter of the settle time, at most [`MAX_STEP_S`]), so that the rest is
+//!    seen at four step starts at least. While the case moves the error test alone sets the step:
+//!    the 2.5 ms cap on every step, as before, spent most of a case's steps in the smooth
+//!    sliding and unloading phases (the gondola study: 278 steps per case, 171 without it at
+//!    half the tolerance, with smaller slip errors; `docs/adaptive.md`).
 //!
 //! The maxima are not missed between accepted steps: every slip and the gear travel are linear
 //! in the state, so over a step they follow the quadratic dense output exactly, whose extreme
@@ -24,7 +30,7 @@
 
 use super::breaking::break_elements;
 use super::control::Control;
-pub use super::control::{max_step_s, DEFAULT_TOLERANCE_M, MAX_STEP_S};
+pub use super::control::{max_step_s, DEFAULT_TOLERANCE_M, MAX_STEP_S, MOVING_MAX_STEP_S};
 use super::feed::Feed;
 use super::observer::Observer;
 use super::rosenbrock::{dense_coefficients, first_stage, trial_step, RosenbrockWorkspace};
@@ -109,7 +115,10 @@ pub fn run<L: Lane, O: Observer<L>, F: Feed<L>>(
         observer.at_time(track.time_s);
         observer.on_step(pass, y, &ws.f0, &c, &ws.element_force_n);
         if L::any(active) {
-            let h_try = h.min(ctl.t_end_s - track.time_s);
+            // From a start at rest at most `max_step_s` (module doc).
+            let moving_max_step = L::splat(MOVING_MAX_STEP_S).max(ctl.max_step_s);
+            let cap = L::select(at_rest, ctl.max_step_s, moving_max_step);
+            let h_try = h.min(cap).min(ctl.t_end_s - track.time_s);
             trial_step(topo, p, h_try, y, ws);
             let mut err = zero;
             for b in 0..topo.n_bodies() {
@@ -139,7 +148,7 @@ pub fn run<L: Lane, O: Observer<L>, F: Feed<L>>(
             factor = L::select(accept, factor, factor.min(one));
             factor = L::select(proposal_finite, factor, L::splat(0.2));
             factor = L::select(overshoot, factor.min(L::splat(0.5)), factor);
-            h = L::select(active, (h_try * factor).min(ctl.max_step_s), h);
+            h = L::select(active, (h_try * factor).min(moving_max_step), h);
             let collapsed = L::and(active, L::not(min_step.le(h)));
             track.status = L::select(collapsed, L::splat(code::UNSTABLE), track.status);
             track.collapsed = L::select(collapsed, one, track.collapsed);

@@ -2,9 +2,13 @@
 //! with their defaults. The study layer fills them from `solver.*`; the step loops only read them.
 
 /// Default `solver.tolerance_m` (m).
-pub const DEFAULT_TOLERANCE_M: f64 = 1e-5;
-/// Largest adaptive step (s), unless a quarter of the settle time is smaller.
+pub const DEFAULT_TOLERANCE_M: f64 = 5e-6;
+/// Largest adaptive step (s) from a step start where the rest criterion holds, unless a quarter
+/// of the settle time is smaller.
 pub const MAX_STEP_S: f64 = 2.5e-3;
+/// Largest adaptive step (s) from a step start where the case is moving: there the error test
+/// alone sets the step.
+pub const MOVING_MAX_STEP_S: f64 = 2e-2;
 
 /// The largest adaptive step for a settle time (s): a quarter of it, at most [`MAX_STEP_S`], so
 /// that the rest criterion is seen at four step starts at least.

@@ -27,24 +27,24 @@ pub fn update_couplings<L: Lane>(
     let mut changed = false;
     for k in 0..topo.n_couplings() {
         let s = y[topo.x(k)] - y[topo.x(k + 1)];
-        let c = p.couplings[k];
+        // Field by field in place: a copy of the coupling (its law is some thirty lane vectors)
+        // on every step start cost ~5 % of the adaptive loop.
+        let c = &mut p.couplings[k];
         let latch = L::and(running, L::and(c.latching.gt(half), L::and(half.gt(c.latched), s.gt(zero))));
-        let mut next = c;
         if L::any(latch) {
-            next.latched = L::select(latch, one, c.latched);
+            c.latched = L::select(latch, one, c.latched);
         }
-        let draft = L::and(next.latched.gt(half), (-s - c.slack_m).gt(zero));
+        let draft = L::and(c.latched.gt(half), (-s - c.slack_m).gt(zero));
         let onset = L::and(running, L::and(half.gt(c.loaded), L::or(s.gt(zero), draft)));
         if L::any(onset) {
             // A floor keeps the energy law finite at a coupling that closes at rest (m/s).
             let speed = (y[topo.v(k)] - y[topo.v(k + 1)]).abs().max(L::splat(1e-6));
             let law = p.surface.law_at(speed, &c.law);
-            next.law = select_law(onset, &law, &c.law);
-            next.loaded = L::select(onset, one, c.loaded);
+            c.law = select_law(onset, &law, &c.law);
+            c.loaded = L::select(onset, one, c.loaded);
             *extrapolated = L::select(L::and(onset, p.surface.outside(speed)), one, *extrapolated);
             changed = true;
         }
-        p.couplings[k] = next;
     }
     changed
 }

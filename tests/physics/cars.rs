@@ -286,11 +286,15 @@ fn the_seed_blend_parts_two_cars_at_the_switching_speed_after_a_slow_impact() {
         );
         let st = study(&text);
         let s = setup(&st, &gear_fit(&st).unwrap());
-        let (_, y) = simulate_with(&s, &mut railimpact::kernel::NoObserver);
+        let (out, y) = simulate_with(&s, &mut railimpact::kernel::NoObserver);
         let parting_m_s = y[s.topology.v(1)] - y[s.topology.v(0)];
         let v_g = st.draft_gear.switching_speed_m_s;
         println!("seed blend: met at {:.5} m/s, parted at {parting_m_s:.6} m/s (v_g = {v_g})", speed_kmh * KMH);
-        assert!(parting_m_s > 0.95 * v_g && parting_m_s < 1.1 * v_g, "{speed_kmh} km/h: parted at {parting_m_s}");
+        // Converged (`solver.tolerance_m = 1e-8`): 0.947, 1.000 and 1.052 v_g at the three
+        // speeds; the default tolerance gives 0.931 v_g at 0.01 km/h. (At the former default of
+        // 1e-5 m that case ended `unstable`, which this test did not look at.)
+        assert_eq!(out.status, railimpact::kernel::Status::Ok, "{speed_kmh} km/h");
+        assert!(parting_m_s > 0.9 * v_g && parting_m_s < 1.1 * v_g, "{speed_kmh} km/h: parted at {parting_m_s}");
     }
 }
 
@@ -350,8 +354,9 @@ fn assert_cases_unchanged(s: &Study, stored: &Path, rows: usize) {
 
 /// The seed's two-car line in buff only (the coupler's default, no latching) gives, bit for bit,
 /// what it gave before cars that couple were added: the first 48 rows of the committed
-/// `results/mc/gondola_double_stack/cases.parquet` (run at 866d297, before this issue's merge;
-/// its inputs all random) evaluated again, every output column and the status compared.
+/// `results/mc/gondola_double_stack/cases.parquet` (run at 866d297, before this issue's merge,
+/// and again when the adaptive step limits changed, issue 20; its inputs all random) evaluated
+/// again, every output column and the status compared.
 #[test]
 fn buff_only_cases_keep_their_results_from_before_lines_of_cars() {
     use railimpact::study::load_study;
@@ -362,7 +367,8 @@ fn buff_only_cases_keep_their_results_from_before_lines_of_cars() {
 
 /// The same for a securement study with breakable direct lashings: the study file as it stood
 /// before lines of cars (no `[coupler]`: buff only) and the first 48 of the cases it gave then
-/// (`tests/fixtures/securement_direct_before_lines.*`).
+/// (`tests/fixtures/securement_direct_before_lines.*`; their outputs written again when the
+/// adaptive step limits changed, issue 20, as the fixture's header says).
 #[test]
 fn buff_only_securement_cases_keep_their_results_from_before_lines_of_cars() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));

@@ -330,11 +330,14 @@ fn cases_not_settled_exceed_what_their_maxima_passed_and_the_rest_is_undecided()
             assert!(unsettled_above > 0, "a not-settled case already past 0.2 m counts as exceeding");
         }
         // Case by case: what the short run counts as exceeding exceeds in the long run, an ok case
-        // has the same slip, a not-settled one's slip is a lower bound of the long run's.
+        // has the same slip, a not-settled one's slip is a lower bound of the long run's. Up to
+        // the integration error: the runs share every step but the short run's last, which its
+        // `t_end_s` shortens, and the two dense outputs over it differ by their interpolation
+        // error (3.7e-12 m seen; 1e-6 m is a fifth of the local tolerance).
         for i in 0..s_slip.len() {
             match s_status[i].as_str() {
                 "ok" => assert_eq!(s_slip[i], l_slip[i], "case {i}"),
-                "not_settled" => assert!(s_slip[i] <= l_slip[i], "case {i}: {} > {}", s_slip[i], l_slip[i]),
+                "not_settled" => assert!(s_slip[i] <= l_slip[i] + 1e-6, "case {i}: {} > {}", s_slip[i], l_slip[i]),
                 _ => {}
             }
         }
