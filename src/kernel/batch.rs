@@ -243,6 +243,10 @@ where
     let work = || -> Option<Vec<Vec<CaseOutputs>>> {
         order
             .par_chunks(chunk)
+            // One chunk per task: a worker that runs out steals a single chunk, so the batch
+            // ends at most a chunk apart on its workers (rayon's default halving left one
+            // worker alone for the last ~0.17 s of a 2.3 s run).
+            .with_max_len(1)
             .map(|ids| {
                 if opts.cancelled() {
                     return None;
