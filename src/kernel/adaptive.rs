@@ -33,7 +33,7 @@ use super::control::Control;
 pub use super::control::{max_step_s, DEFAULT_TOLERANCE_M, MAX_STEP_S, MOVING_MAX_STEP_S};
 use super::feed::Feed;
 use super::observer::Observer;
-use super::rosenbrock::{dense_coefficients, first_stage, trial_step, RosenbrockWorkspace};
+use super::rosenbrock::{dense_coefficients, first_stage, keep_last_stage, trial_step, RosenbrockWorkspace};
 use super::stop::{all_finite, close_energy, rest_test, stop};
 use super::track::{code, keep_max, observe_extremes, towards_impact, Track};
 use crate::model::latch::update_couplings;
@@ -94,17 +94,24 @@ pub fn run<L: Lane, O: Observer<L>, F: Feed<L>>(
     let min_step = L::splat(MIN_STEP_S);
     let mut h = L::splat(INITIAL_STEP_S).min(ctl.max_step_s);
     let mut pass = 0usize;
+    // Whether `ws.f0` (with its element forces and couplers) already holds `f(y)` in every lane:
+    // an accepted step's last stage `F2 = f(y₊)` is the next step's `F0` (first same as last).
+    let mut f0_of_y = false;
     loop {
         let running = track.running();
         if !L::any(running) {
             break;
         }
-        let mut c = first_stage(topo, p, y, ws);
+        if !f0_of_y {
+            first_stage(topo, p, y, ws);
+        }
         let relaw = update_couplings(topo, p, y, running, &mut track.loop_extrapolated);
         let broke = any_breakable && break_elements(topo, p, y, &ws.element_force_n, running, track);
         if relaw || broke {
-            c = first_stage(topo, p, y, ws);
+            first_stage(topo, p, y, ws);
         }
+        f0_of_y = true;
+        let c = ws.couplers[topo.impact];
         observe_extremes(topo, y, &ws.f0, &ws.element_force_n, &ws.couplers, running, track);
 
         let at_rest = rest_test(topo, p, y, &ws.couplers, &ws.element_elastic_n, &mut ws.body_scratch);
@@ -133,6 +140,7 @@ pub fn run<L: Lane, O: Observer<L>, F: Feed<L>>(
                 accept = L::and(accept, L::not(overshoot));
             }
 
+            keep_last_stage(accept, ws);
             observe_step(topo, p, y, h_try, ws, accept, track);
             for (yi, &yn) in y.iter_mut().zip(&ws.y_new) {
                 *yi = L::select(accept, yn, *yi);
@@ -159,6 +167,7 @@ pub fn run<L: Lane, O: Observer<L>, F: Feed<L>>(
             close_energy(topo, p, ctl, y, track, ended);
             let refilled = feed.refill(ended, pass, p, ctl, y, track);
             if L::any(refilled) {
+                f0_of_y = false;
                 inv_tol_x = one / ctl.tolerance_m;
                 inv_tol_v = L::splat(VELOCITY_TIME_S) / ctl.tolerance_m;
                 h = L::select(refilled, L::splat(INITIAL_STEP_S).min(ctl.max_step_s), h);

@@ -236,6 +236,27 @@ pub fn trial_step<L: Lane>(topo: &Topology, p: &Params<L>, h_s: L, y: &[L], ws: 
     }
 }
 
+/// After a trial step, in the lanes of `accept`: the step's last stage `F2 = f(y₊)`, with its
+/// element forces and couplers, becomes `F0` of the accepted state, so the next step needs no
+/// evaluation of its own (the same function of the same state and parameters: the same bits;
+/// the loop evaluates again where the parameters change, at a latch, a loop pick, a break or a
+/// refilled lane). Must run before anything else uses the scratch buffers.
+#[inline(always)]
+pub fn keep_last_stage<L: Lane>(accept: L::Mask, ws: &mut RosenbrockWorkspace<L>) {
+    for (f0, &f2) in ws.f0.iter_mut().zip(&ws.f2) {
+        *f0 = L::select(accept, f2, *f0);
+    }
+    for (f, &g) in ws.element_force_n.iter_mut().zip(&ws.scratch_force_n) {
+        *f = L::select(accept, g, *f);
+    }
+    for (f, &g) in ws.element_elastic_n.iter_mut().zip(&ws.scratch_elastic_n) {
+        *f = L::select(accept, g, *f);
+    }
+    for (c, g) in ws.couplers.iter_mut().zip(&ws.scratch_couplers) {
+        *c = Coupler::select(accept, g, c);
+    }
+}
+
 /// Coefficients `(a, b)` of the dense output of state entry `i` over the step just tried:
 /// `y_i(t + s h) = y_i + a s + b s²`.
 #[inline(always)]

@@ -74,6 +74,20 @@ impl<L: Lane> Coupler<L> {
         let z = L::splat(0.0);
         Coupler { travel_m: z, closing_speed_m_s: z, force_n: z, buff_force_n: z, draft_travel_m: z, draft_force_n: z }
     }
+
+    /// `a` in the lanes of `mask`, `b` elsewhere, field by field.
+    #[inline(always)]
+    pub fn select(mask: L::Mask, a: &Self, b: &Self) -> Self {
+        let s = |x: L, y: L| L::select(mask, x, y);
+        Coupler {
+            travel_m: s(a.travel_m, b.travel_m),
+            closing_speed_m_s: s(a.closing_speed_m_s, b.closing_speed_m_s),
+            force_n: s(a.force_n, b.force_n),
+            buff_force_n: s(a.buff_force_n, b.buff_force_n),
+            draft_travel_m: s(a.draft_travel_m, b.draft_travel_m),
+            draft_force_n: s(a.draft_force_n, b.draft_force_n),
+        }
+    }
 }
 
 /// The coupler quantities of one coupling at closing `closing_m` (`s`) and rate `closing_speed_m_s`.

@@ -373,7 +373,11 @@ multi_register_lane!(
     gt = |a, b| _mm256_cmp_pd::<_CMP_GT_OQ>(a, b),
     le = |a, b| _mm256_cmp_pd::<_CMP_LE_OQ>(a, b),
     lt = |a, b| _mm256_cmp_pd::<_CMP_LT_OQ>(a, b),
-    blend = |m, a, b| _mm256_blendv_pd(b, a, m),
+    // Not `_mm256_blendv_pd`: LLVM sees a select in it and turns `*x = select(m, a, *x)` (every
+    // running maximum, every accepted state) into `VMASKMOVPD` stores, which are slow on AMD's
+    // Zen 3 (a tenth of the adaptive loop's time). The masks are all-ones or all-zeros per lane
+    // (comparisons and their logic), so this is the same select, bit for bit.
+    blend = |m, a, b| _mm256_or_pd(_mm256_and_pd(m, a), _mm256_andnot_pd(m, b)),
     ones = _mm256_castsi256_pd(_mm256_set1_epi64x(-1)),
     abs_mask = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX))
 );
