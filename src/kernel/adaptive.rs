@@ -241,7 +241,8 @@ fn observe_step<L: Lane>(
         track.max_slip_lading_m[j] = keep_max(accept, track.max_slip_lading_m[j], r.abs());
         track.max_towards_impact_m[j] = keep_max(accept, track.max_towards_impact_m[j], towards);
         track.max_away_from_impact_m[j] = keep_max(accept, track.max_away_from_impact_m[j], -towards);
-        let on_support = relative_extreme(topo, y, h_s, ws, first + j, s).0;
+        // A lading on its car (the lower of a stack) slips on its support as on its car.
+        let on_support = if s == car { r } else { relative_extreme(topo, y, h_s, ws, first + j, s).0 };
         track.max_slip_on_support_m[j] = keep_max(accept, track.max_slip_on_support_m[j], on_support.abs());
     }
     let half = L::splat(0.5);

@@ -57,7 +57,9 @@ pub struct BatchOptions {
     /// The longer the queue, the less its lanes idle at its end.
     pub chunk_cases: usize,
     /// Order cases by this key (e.g. impact speed) before queueing. Results are returned in case
-    /// order either way.
+    /// order either way. Off by default: a lane whose case ends takes the next one, so the order
+    /// no longer keeps lanes busy (99.2 % utilisation unsorted on 1e5 gondola cases, as sorted),
+    /// and the scatter of sorted outputs back into case order was serial (issue 20).
     pub sort_by_key: bool,
     /// The lockstep ISA; `None`: [`Isa::detect`]. An ISA the CPU lacks falls back to the baseline.
     pub isa: Option<Isa>,
@@ -85,7 +87,7 @@ impl Default for BatchOptions {
             kernel: Kernel::Lanes,
             pool: None,
             chunk_cases: 0,
-            sort_by_key: true,
+            sort_by_key: false,
             isa: None,
             stats: None,
             cancel: None,

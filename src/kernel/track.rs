@@ -164,7 +164,7 @@ pub(crate) fn observe_extremes<L: Lane>(
         track.max_slip_lading_m[j] = keep_max(running, track.max_slip_lading_m[j], rel.abs());
         track.max_towards_impact_m[j] = keep_max(running, track.max_towards_impact_m[j], towards);
         track.max_away_from_impact_m[j] = keep_max(running, track.max_away_from_impact_m[j], -towards);
-        let on_support = y[topo.x(first + j)] - y[topo.x(s)];
+        let on_support = if s == car { rel } else { y[topo.x(first + j)] - y[topo.x(s)] };
         track.max_slip_on_support_m[j] = keep_max(running, track.max_slip_on_support_m[j], on_support.abs());
     }
     for (k, c) in couplers.iter().enumerate() {
