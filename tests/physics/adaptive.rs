@@ -108,6 +108,8 @@ fn worst_errors(extra: &[&str]) -> (f64, f64) {
 #[test]
 fn adaptive_meets_the_accuracy_target_on_the_paper_cases_and_the_locked_gear() {
     let (slip, force) = worst_errors(&["solver.method=\"adaptive\""]);
+    // docs/adaptive.md's "paper" column (`-- --nocapture`).
+    println!("default tolerance: largest slip error {:.4} mm, peak force {:.4} %", slip * 1e3, force * 100.0);
     assert!(slip <= 1e-4, "largest slip error {:.4} mm", slip * 1e3);
     assert!(force <= 5e-3, "largest peak-force error {:.4} %", force * 100.0);
 }
@@ -118,6 +120,9 @@ fn adaptive_error_falls_with_the_tolerance() {
         .iter()
         .map(|t| worst_errors(&["solver.method=\"adaptive\"", &format!("solver.tolerance_m={t}")]))
         .collect();
+    for (t, (slip, force)) in ["1e-4", "1e-5", "1e-6"].iter().zip(&errors) {
+        println!("tolerance {t} m: largest slip error {:.4} mm, peak force {:.4} %", slip * 1e3, force * 100.0);
+    }
     for w in errors.windows(2) {
         assert!(w[1].0 < w[0].0 && w[1].1 < w[0].1, "errors (slip m, force) by tolerance: {errors:?}");
     }

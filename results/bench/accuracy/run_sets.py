@@ -15,6 +15,7 @@ configs = {'ref': ['solver.method="rk4"','solver.step_s=1e-6'],
            'rk4_2e-5': ['solver.method="rk4"','solver.step_s=2e-5'],
            'adaptive': ['solver.method="adaptive"'],
            'adaptive_1e-4': ['solver.method="adaptive"','solver.tolerance_m=1e-4'],
+           'adaptive_1e-5': ['solver.method="adaptive"','solver.tolerance_m=1e-5'],
            'adaptive_1e-6': ['solver.method="adaptive"','solver.tolerance_m=1e-6']}
 which = sys.argv[1].split(',') if len(sys.argv) > 1 else list(studies)
 cfgs = sys.argv[2].split(',') if len(sys.argv) > 2 else list(configs)
