@@ -104,6 +104,11 @@ fn schema_of(t: &Table) -> Arc<Schema> {
     Arc::new(Schema::new(fields))
 }
 
+/// How every Parquet file here is written (Snappy, the writer's defaults otherwise).
+pub fn writer_properties() -> WriterProperties {
+    WriterProperties::builder().set_compression(Compression::SNAPPY).build()
+}
+
 /// A table as one Arrow record batch, with the schema its Parquet files have.
 pub fn arrow_batch(t: &Table) -> Result<RecordBatch, parquet::errors::ParquetError> {
     record_batch(&schema_of(t), t)
@@ -143,7 +148,7 @@ impl<W: std::io::Write + Send> ParquetSink<W> {
     /// A file with the columns (names and types) of `template`, which need hold no rows.
     pub fn new(out: W, template: &Table) -> Result<Self, parquet::errors::ParquetError> {
         let schema = schema_of(template);
-        let props = WriterProperties::builder().set_compression(Compression::SNAPPY).build();
+        let props = writer_properties();
         let max_group_rows = props.max_row_group_row_count().unwrap_or(usize::MAX).max(1);
         // ArrowWriter writes the file's header and the Arrow schema into its metadata; what is
         // left of it is its file writer and its factory of column writers.

@@ -116,11 +116,12 @@ fn adaptive_meets_the_accuracy_target_on_the_paper_cases_and_the_locked_gear() {
 
 #[test]
 fn adaptive_error_falls_with_the_tolerance() {
-    let errors: Vec<(f64, f64)> = ["1e-4", "1e-5", "1e-6"]
+    let tolerances = ["1e-4", "1e-5", "1e-6"];
+    let errors: Vec<(f64, f64)> = tolerances
         .iter()
         .map(|t| worst_errors(&["solver.method=\"adaptive\"", &format!("solver.tolerance_m={t}")]))
         .collect();
-    for (t, (slip, force)) in ["1e-4", "1e-5", "1e-6"].iter().zip(&errors) {
+    for (t, (slip, force)) in tolerances.iter().zip(&errors) {
         println!("tolerance {t} m: largest slip error {:.4} mm, peak force {:.4} %", slip * 1e3, force * 100.0);
     }
     for w in errors.windows(2) {

@@ -360,9 +360,7 @@ fn cases_not_settled_exceed_what_their_maxima_passed_and_the_rest_is_undecided()
 #[test]
 fn parquet_files_are_arrow_writers_bytes_on_any_thread_count() {
     use parquet::arrow::ArrowWriter;
-    use parquet::basic::Compression;
-    use parquet::file::properties::WriterProperties;
-    use railimpact::io::table::{arrow_batch, ParquetSink};
+    use railimpact::io::table::{arrow_batch, writer_properties, ParquetSink};
     use railimpact::io::Table;
 
     // Repeated values (dictionary pages), distinct ones (plain fallback), integers and text.
@@ -378,8 +376,7 @@ fn parquet_files_are_arrow_writers_bytes_on_any_thread_count() {
     let groups = [group(3000, 1), group(17, 2), group(2500, 3)];
     let reference = {
         let batch = |t: &Table| arrow_batch(t).unwrap();
-        let props = WriterProperties::builder().set_compression(Compression::SNAPPY).build();
-        let mut w = ArrowWriter::try_new(Vec::new(), batch(&groups[0]).schema(), Some(props)).unwrap();
+        let mut w = ArrowWriter::try_new(Vec::new(), batch(&groups[0]).schema(), Some(writer_properties())).unwrap();
         for g in &groups {
             w.write(&batch(g)).unwrap();
             w.flush().unwrap();
