@@ -18,10 +18,14 @@ runs; Ctrl-C stops an evaluation within a second. Bad input raises :class:`Raili
 
 from __future__ import annotations
 
+import numbers
+import operator
 import os
+import re
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Mapping, Sequence, Union
+from typing import TYPE_CHECKING, Any, Iterator, Mapping, Sequence, Union
 
 from . import _native
 from ._native import RailimpactError, Table, read_table, status_names
@@ -43,6 +47,187 @@ __all__ = [
 __version__: str = _native.__version__
 
 PathLike = Union[str, "os.PathLike[str]"]
+
+# Checks of the arguments, before the native module sees them: a bad argument is a
+# RailimpactError naming the Python keyword (never an OverflowError of a negative count, nor a
+# TypeError of a string where a number belongs), and numbers given as text are refused on every
+# path, as the Arrow path refuses a text column.
+
+_COUNT_MAX = 2**63 - 1
+_SEED_MAX = 2**64 - 1
+
+
+def _count(name: str, value: Any, minimum: int, maximum: int = _COUNT_MAX, between: bool = False) -> int:
+    """An integer argument (a Python or numpy integer, not a bool) within [minimum, maximum]
+    (``between``: the refusal says both bounds, as the command line's does)."""
+    if isinstance(value, bool):
+        raise RailimpactError(f"{name}={value!r}: must be an integer")
+    try:
+        v = operator.index(value)
+    except TypeError:
+        raise RailimpactError(f"{name}={value!r}: must be an integer") from None
+    if between and not minimum <= v <= maximum:
+        raise RailimpactError(f"{name}={v}: must be between {minimum} and {maximum}")
+    if v < minimum:
+        raise RailimpactError(f"{name}={v}: must be >= {minimum}")
+    if v > maximum:
+        raise RailimpactError(f"{name}={v}: must be <= {maximum}")
+    return v
+
+
+def _seed(value: Any) -> int:
+    return _count("seed", value, 0, _SEED_MAX)
+
+
+def _threads(name: str, value: Any) -> int | None:
+    """A thread count (``None``: every core), checked as ``--threads`` is."""
+    return None if value is None else _count(name, value, 1, _native.MAX_THREADS)
+
+
+def _real(name: str, value: Any) -> float:
+    """A real-number argument (int, float or numpy scalar; not text, not a bool)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise RailimpactError(f"{name}={value!r}: must be a number")
+    return float(value)
+
+
+def _text(name: str, value: Any) -> str:
+    if not isinstance(value, str):
+        raise RailimpactError(f"{name}={value!r}: must be a string")
+    return value
+
+
+def _names(name: str, value: Any) -> list[str]:
+    """A sequence of names (a single string is refused: it would be read as its characters)."""
+    if isinstance(value, (str, bytes)):
+        raise RailimpactError(f"{name}={value!r}: give a list of names, not one string")
+    try:
+        items = list(value)
+    except TypeError:
+        raise RailimpactError(f"{name}={value!r}: must be a list of names") from None
+    for v in items:
+        if not isinstance(v, str):
+            raise RailimpactError(f"{name}: {v!r} is not a string")
+    return items
+
+
+def _overrides(value: Any) -> list[str]:
+    if isinstance(value, (str, bytes)):
+        raise RailimpactError(f"set={value!r}: give a list of NAME=VALUE strings, not one string")
+    return _names("set", value)
+
+
+def _path(name: str, value: Any) -> str:
+    try:
+        return os.fspath(value)
+    except TypeError:
+        raise RailimpactError(f"{name}={value!r}: must be a path (a str or os.PathLike)") from None
+
+
+def _thresholds(value: Mapping[str, float] | None) -> list[tuple[str, float]]:
+    if value is None:
+        return []
+    if not isinstance(value, Mapping):
+        raise RailimpactError(f"thresholds={value!r}: must be a dict of output name to value")
+    out = []
+    for k, v in value.items():
+        out.append((_text("thresholds key", k), _real(f"thresholds[{k!r}]", v)))
+    return out
+
+
+def _shard(value: Any) -> tuple[int, int] | None:
+    if value is None:
+        return None
+    bad = RailimpactError(f"shard={value!r}: must be (K, M) with 1 <= K <= M")
+    if isinstance(value, (str, bytes)):
+        raise bad
+    try:
+        k, m = value
+        k, m = _count("shard", k, 1), _count("shard", m, 1)
+    except (TypeError, ValueError):
+        raise bad from None
+    if k > m:
+        raise bad
+    return k, m
+
+
+def _numbers(a: Any, name: str, column: str) -> Any:
+    """``a`` as a float64 numpy array, refusing what is not numbers: text (numeric or not),
+    booleans, objects, complex numbers, ragged lists. ``name`` is the argument, ``column`` the
+    column the refusal names."""
+    import numpy as np
+
+    try:
+        arr = np.asarray(a)
+    except (ValueError, TypeError) as e:
+        raise RailimpactError(f"{name}: not an array of numbers ({e})") from None
+    if arr.dtype.kind not in "iuf":
+        kind = f"{arr.dtype} (text)" if _has_text(arr) else str(arr.dtype)
+        raise RailimpactError(f"{name}: column `{column}` has type {kind}, expected a number")
+    return arr.astype(np.float64, copy=False)
+
+
+def _has_text(arr: Any) -> bool:
+    if arr.dtype.kind in "US":
+        return True
+    return any(isinstance(v, (str, bytes)) for v in arr.flat)
+
+
+# The command line's option names in the library's messages, and the keywords that stand for
+# them in the workflows' signatures.
+_KEYWORDS = {
+    "samples": "samples",
+    "seed": "seed",
+    "shard": "shard",
+    "target-cov": "target_cov",
+    "level": "level",
+    "threads": "threads",
+    "bootstrap": "bootstrap",
+    "quantity": "quantity",
+    "per-level": "per_level",
+    "p0": "p0",
+    "max-levels": "max_levels",
+    "max-undecided-share": "max_undecided_share",
+    "set": "set",
+}
+_OPTION = re.compile(r"--([a-z][a-z0-9-]*)(?: ([^\s,;()]+))?")
+_NUMBER = re.compile(r"[-+]?(?:\d|\.\d|inf|nan)", re.I)
+
+
+def _keywords(text: str, threshold: str) -> str:
+    """``text`` with the command line's options (``--samples 0``) named as the Python keywords
+    (``samples=0``). ``threshold`` is the keyword of ``--threshold`` (``thresholds`` in ``run``
+    and ``sensitivity``, ``threshold`` in ``rare``)."""
+    text = text.replace("--shard K/M", "shard=(K, M)").replace("--threshold NAME=VALUE", "thresholds={NAME: VALUE}")
+
+    def one(m: re.Match[str]) -> str:
+        opt, value = m.group(1), m.group(2)
+        kw = threshold if opt == "threshold" else _KEYWORDS.get(opt)
+        if kw is None:
+            return m.group(0)
+        if value is None:
+            return kw
+        tail = ""
+        if value.endswith(":"):
+            value, tail = value[:-1], ":"
+        if kw == "set":
+            return f"set=[{value!r}]{tail}"
+        if _NUMBER.match(value):
+            return f"{kw}={value}{tail}"
+        if tail:
+            return f"{kw}={value!r}{tail}"
+        return f"{kw} {value}"
+
+    return _OPTION.sub(one, text)
+
+
+@contextmanager
+def _named(threshold: str = "thresholds") -> Iterator[None]:
+    """Re-raises a RailimpactError of the library with the Python keywords for its options."""
+    try:
+        yield
+    except RailimpactError as e:
+        raise RailimpactError(_keywords(str(e), threshold)) from None
 
 
 @dataclass(frozen=True)
@@ -75,8 +260,9 @@ class Study:
         set: Sequence[str] = (),
         threads: int | None = None,
     ) -> None:
-        self._native = _native.Study(os.fspath(path), overrides=list(set))
-        self.threads = threads
+        with _named():
+            self._native = _native.Study(_path("path", path), overrides=_overrides(set))
+        self.threads = _threads("threads", threads)
 
     @classmethod
     def from_toml(
@@ -90,10 +276,15 @@ class Study:
     ) -> Study:
         """A study from TOML text; ``name`` labels it in messages."""
         self = cls.__new__(cls)
-        self._native = _native.Study(
-            None, text=text, overrides=list(set), name=name, base_dir=os.fspath(base_dir)
-        )
-        self.threads = threads
+        with _named():
+            self._native = _native.Study(
+                None,
+                text=_text("text", text),
+                overrides=_overrides(set),
+                name=_text("name", name),
+                base_dir=_path("base_dir", base_dir),
+            )
+        self.threads = _threads("threads", threads)
         return self
 
     @property
@@ -127,7 +318,7 @@ class Study:
         return self._native.output_names()
 
     def _threads(self, threads: int | None) -> int | None:
-        return threads if threads is not None else self.threads
+        return _threads("threads", threads) if threads is not None else self.threads
 
     def evaluate(
         self,
@@ -149,24 +340,32 @@ class Study:
         if isinstance(cases, Mapping):
             import numpy as np
 
-            names = [str(k) for k in cases]
-            cols = [np.ascontiguousarray(cases[k], dtype=np.float64) for k in cases]
+            if columns is not None:
+                raise RailimpactError("columns= names the columns of a numpy array; a dict names its own")
+            names = [_text("cases key", k) for k in cases]
+            cols = []
+            for k in names:
+                col = _numbers(cases[k], "cases", k)
+                if col.ndim != 1:
+                    raise RailimpactError(f"cases: column `{k}` must be 1-D, not {col.ndim}-D")
+                cols.append(np.ascontiguousarray(col))
             return self._native.evaluate_columns(names, cols, threads=t)
         if hasattr(cases, "__arrow_c_stream__") or hasattr(cases, "__arrow_c_array__"):
             if columns is not None:
-                raise TypeError("columns= names the columns of a numpy array; an Arrow table names its own")
+                raise RailimpactError("columns= names the columns of a numpy array; an Arrow table names its own")
             return self._native.evaluate_arrow(cases, threads=t)
         import numpy as np
 
-        x = np.asarray(cases, dtype=np.float64)
-        if x.ndim != 2:
-            raise TypeError(f"cases must be a 2-D array (cases x parameters), not {x.ndim}-D")
         if columns is None:
-            raise TypeError("a numpy array of cases needs columns= (one parameter name per column)")
-        if len(columns) != x.shape[1]:
-            raise RailimpactError(f"columns: {len(columns)} names for {x.shape[1]} columns of the array")
+            raise RailimpactError("cases: a numpy array of cases needs columns= (one parameter name per column)")
+        names = _names("columns", columns)
+        x = _numbers(cases, "cases", names[0] if names else "?")
+        if x.ndim != 2:
+            raise RailimpactError(f"cases: must be a 2-D array (cases x parameters), not {x.ndim}-D")
+        if len(names) != x.shape[1]:
+            raise RailimpactError(f"columns: {len(names)} names for {x.shape[1]} columns of the array")
         cols = [np.ascontiguousarray(x[:, j]) for j in range(x.shape[1])]
-        return self._native.evaluate_columns(list(columns), cols, threads=t)
+        return self._native.evaluate_columns(names, cols, threads=t)
 
     def evaluate_array(
         self,
@@ -182,14 +381,18 @@ class Study:
         ``eval`` writes them); ``return_status=True`` also returns its status names."""
         import numpy as np
 
-        xa = np.ascontiguousarray(x, dtype=np.float64)
+        names = _names("inputs", inputs)
+        outs = _names("outputs", outputs)
+        t = self._threads(threads)
+        xa = _numbers(x, "x", names[0] if names else "?")
         if xa.ndim == 1:
             xa = xa.reshape(-1, 1)
-        out = np.empty((xa.shape[0], len(outputs)), dtype=np.float64)
+        if xa.ndim != 2:
+            raise RailimpactError(f"x: must be 2-D (cases x inputs) or 1-D (one input), not {xa.ndim}-D")
+        xa = np.ascontiguousarray(xa)
+        out = np.empty((xa.shape[0], len(outs)), dtype=np.float64)
         codes = np.empty(xa.shape[0], dtype=np.uint8)
-        self._native.evaluate_into(
-            xa, list(inputs), list(outputs), out, codes, threads=self._threads(threads)
-        )
+        self._native.evaluate_into(xa, names, outs, out, codes, threads=t)
         if return_status:
             return out, np.asarray(status_names(), dtype=object)[codes]
         return out
@@ -210,17 +413,18 @@ class Study:
         target_cov: float | None = None,
     ) -> dict[str, Table]:
         """``railimpact run``: Monte Carlo; returns ``cases``, ``exceedance``, ``fragility``."""
-        folder = _native.run(
-            self._native,
-            os.fspath(out),
-            samples,
-            seed=seed,
-            level=level,
-            thresholds=list((thresholds or {}).items()),
-            threads=self._threads(threads),
-            shard=shard,
-            target_cov=target_cov,
-        )
+        with _named():
+            folder = _native.run(
+                self._native,
+                _path("out", out),
+                _count("samples", samples, 1),
+                seed=_seed(seed),
+                level=_real("level", level),
+                thresholds=_thresholds(thresholds),
+                threads=self._threads(threads),
+                shard=_shard(shard),
+                target_cov=None if target_cov is None else _real("target_cov", target_cov),
+            )
         return _tables(folder, ["cases", "exceedance", "fragility"])
 
     def rare(
@@ -243,19 +447,20 @@ class Study:
         undecided (not settled below the level, or unstable) before the run stops."""
         import json
 
-        folder = _native.rare(
-            self._native,
-            os.fspath(out),
-            quantity,
-            threshold,
-            seed=seed,
-            per_level=per_level,
-            p0=p0,
-            level=level,
-            max_levels=max_levels,
-            threads=self._threads(threads),
-            max_undecided_share=max_undecided_share,
-        )
+        with _named(threshold="threshold"):
+            folder = _native.rare(
+                self._native,
+                _path("out", out),
+                _text("quantity", quantity),
+                _real("threshold", threshold),
+                seed=_seed(seed),
+                per_level=_count("per_level", per_level, 1),
+                p0=_real("p0", p0),
+                level=_real("level", level),
+                max_levels=_count("max_levels", max_levels, 1),
+                threads=self._threads(threads),
+                max_undecided_share=_real("max_undecided_share", max_undecided_share),
+            )
         result: dict[str, Any] = dict(_tables(folder, ["levels", "tail"]))
         result["rare"] = json.loads((Path(folder) / "rare.json").read_text())
         return result
@@ -273,16 +478,18 @@ class Study:
     ) -> dict[str, Table]:
         """``railimpact sensitivity``: Sobol' indices (Saltelli); returns ``sobol`` and
         ``regression``."""
-        folder = _native.sensitivity(
-            self._native,
-            os.fspath(out),
-            samples,
-            seed=seed,
-            bootstrap=bootstrap,
-            level=level,
-            thresholds=list((thresholds or {}).items()),
-            threads=self._threads(threads),
-        )
+        lo, hi = _native.BOOTSTRAP_RANGE
+        with _named():
+            folder = _native.sensitivity(
+                self._native,
+                _path("out", out),
+                _count("samples", samples, 1),
+                seed=_seed(seed),
+                bootstrap=_count("bootstrap", bootstrap, lo, hi, between=True),
+                level=_real("level", level),
+                thresholds=_thresholds(thresholds),
+                threads=self._threads(threads),
+            )
         return _tables(folder, ["sobol", "regression"])
 
     def __repr__(self) -> str:

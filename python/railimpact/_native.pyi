@@ -3,9 +3,23 @@
 import os
 from typing import Any, final
 
-__all__ = ["RailimpactError", "Study", "Table", "status_names", "read_table", "run", "rare", "sensitivity", "__version__"]
+__all__ = [
+    "RailimpactError",
+    "Study",
+    "Table",
+    "status_names",
+    "read_table",
+    "run",
+    "rare",
+    "sensitivity",
+    "__version__",
+    "MAX_THREADS",
+    "BOOTSTRAP_RANGE",
+]
 
 __version__: str
+MAX_THREADS: int
+BOOTSTRAP_RANGE: tuple[int, int]
 
 class RailimpactError(ValueError):
     """Bad input: the command line's one-line message, naming the file, key and value."""

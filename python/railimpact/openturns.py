@@ -49,7 +49,10 @@ def marginal(kind: str, p: dict[str, Any]) -> ot.Distribution:
     if kind == "weibull":
         return ot.WeibullMin(p["scale"], p["shape"])
     if kind == "discrete":
-        return ot.UserDefined(ot.Sample([[v] for v in p["values"]]), p["weights"])
+        # OpenTURNS 1.28 deprecates UserDefined "in favor of FiniteDiscreteDistribution" (its
+        # warning, on every call); older releases have only UserDefined.
+        finite = getattr(ot, "FiniteDiscreteDistribution", None) or ot.UserDefined
+        return finite(ot.Sample([[v] for v in p["values"]]), p["weights"])
     raise RailimpactError(f"dist = {kind!r}: no OpenTURNS counterpart")
 
 

@@ -78,5 +78,5 @@ def evaluate(
     names = list(inputs) if inputs is not None else [p.name for p in study.random_inputs()]
     one = isinstance(outputs, str)
     outs = [outputs] if isinstance(outputs, str) else list(outputs)
-    y = study.evaluate_array(np.asarray(x, dtype=np.float64), names, outs, threads=threads)
+    y = study.evaluate_array(x, names, outs, threads=threads)
     return y[:, 0] if one else y

@@ -14,7 +14,7 @@ use arrow_array::ffi_stream::{FFI_ArrowArrayStream, RecordBatchStreamReader};
 use arrow_array::{Array, ArrayRef, Float64Array, RecordBatch, RecordBatchIterator, StringArray, UInt64Array};
 use arrow_schema::{DataType, Field, Schema};
 use pyo3::buffer::PyBuffer;
-use pyo3::exceptions::{PyRuntimeError, PyTypeError};
+use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyCapsule, PyTuple};
 use railimpact::io::case_file::numeric_values;
@@ -95,11 +95,12 @@ impl PyTable {
     }
 }
 
-/// A 1-D float64 buffer (a numpy array) copied into a vector.
-pub fn f64_buffer(py: Python<'_>, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
-    let buf = PyBuffer::<f64>::get(obj)?;
+/// Case column `name` of `label`, a 1-D float64 buffer (a numpy array), copied into a vector.
+pub fn f64_buffer(py: Python<'_>, obj: &Bound<'_, PyAny>, label: &str, name: &str) -> PyResult<Vec<f64>> {
+    let buf = PyBuffer::<f64>::get(obj)
+        .map_err(|_| bad_table(label, &format!("column `{name}` must be a float64 array, expected a number")))?;
     if buf.dimensions() != 1 {
-        return Err(PyTypeError::new_err(format!("a case column must be 1-D, not {}-D", buf.dimensions())));
+        return Err(bad_table(label, &format!("column `{name}` must be 1-D, not {}-D", buf.dimensions())));
     }
     buf.to_vec(py)
 }
@@ -132,11 +133,14 @@ pub fn import_columns(data: &Bound<'_, PyAny>, label: &str) -> PyResult<(Vec<Str
             None => return Err(bad_table(label, "an Arrow array of cases must be a struct array (a record batch)")),
         }
     } else {
-        return Err(PyTypeError::new_err(format!(
-            "cases of type {} are not supported: give a 2-D numpy array with column names, a dict of arrays, \
-             or an object with __arrow_c_stream__ (pyarrow, polars, pandas >= 2.2)",
-            data.get_type().name()?
-        )));
+        return Err(bad_table(
+            label,
+            &format!(
+                "type {} is not supported: give a 2-D numpy array with column names, a dict of arrays, \
+                 or an object with __arrow_c_stream__ (pyarrow, polars, pandas >= 2.2)",
+                data.get_type().name()?
+            ),
+        ));
     };
     let schema = match batches.first() {
         Some(b) => b.schema(),

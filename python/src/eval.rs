@@ -6,9 +6,9 @@
 //! cases). One batch, not slices: the cases are sorted and chunked once, and the workers idle
 //! only at the end of the table. A panic (a bug) becomes a RuntimeError, never an abort.
 
+use crate::bad_arg;
 use crate::PyStudy;
 use pyo3::buffer::PyBuffer;
-use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use railimpact::analysis::{evaluate_table, Evaluated};
 use railimpact::kernel::{CaseOutputs, Status};
@@ -34,13 +34,13 @@ pub fn evaluate_into(
     status: &Bound<'_, PyAny>,
     threads: Option<usize>,
 ) -> PyResult<usize> {
-    let xb = PyBuffer::<f64>::get(x)?;
+    let xb = PyBuffer::<f64>::get(x).map_err(|_| bad_arg("x", "must be a float64 array (cases x inputs)"))?;
     let (n, d) = match xb.shape() {
         [n, d] => (*n, *d),
-        other => return Err(PyTypeError::new_err(format!("x must be 2-D (cases x inputs), not {}-D", other.len()))),
+        other => return Err(bad_arg("x", &format!("must be 2-D (cases x inputs), not {}-D", other.len()))),
     };
     if d != inputs.len() {
-        return Err(crate::bad_arg("inputs", &format!("names {} columns, x has {d}", inputs.len())));
+        return Err(bad_arg("inputs", &format!("names {} columns, x has {d}", inputs.len())));
     }
     let topo = railimpact::study::topology(&s.study);
     let known = CaseOutputs::column_names(&topo);
@@ -57,13 +57,13 @@ pub fn evaluate_into(
             })
         })
         .collect::<PyResult<Vec<usize>>>()?;
-    let ob = PyBuffer::<f64>::get(out)?;
-    let sb = PyBuffer::<u8>::get(status)?;
+    let ob = PyBuffer::<f64>::get(out).map_err(|_| bad_arg("out", "must be a float64 array"))?;
+    let sb = PyBuffer::<u8>::get(status).map_err(|_| bad_arg("status", "must be a uint8 array"))?;
     if ob.readonly() || sb.readonly() {
-        return Err(PyTypeError::new_err("out and status must be writable"));
+        return Err(bad_arg("out", "out and status must be writable"));
     }
     if ob.item_count() != n * picks.len() || sb.item_count() != n {
-        return Err(PyTypeError::new_err(format!("out must hold {n} x {} float64 and status {n} uint8", picks.len())));
+        return Err(bad_arg("out", &format!("out must hold {n} x {} float64 and status {n} uint8", picks.len())));
     }
     let flat = xb.to_vec(py)?;
     let columns: Vec<Vec<f64>> = (0..d).map(|c| (0..n).map(|i| flat[i * d + c]).collect()).collect();

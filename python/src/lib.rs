@@ -159,7 +159,14 @@ impl PyStudy {
         threads: Option<usize>,
         label: String,
     ) -> PyResult<PyTable> {
-        let cols = columns.iter().map(|c| arrow_io::f64_buffer(py, c)).collect::<PyResult<Vec<_>>>()?;
+        if names.len() != columns.len() {
+            return Err(bad_arg(&label, &format!("{} names for {} columns", names.len(), columns.len())));
+        }
+        let cols = names
+            .iter()
+            .zip(&columns)
+            .map(|(n, c)| arrow_io::f64_buffer(py, c, &label, n))
+            .collect::<PyResult<Vec<_>>>()?;
         let table = CaseTable::new(&self.study, names, cols, &label).map_err(input_err)?;
         let ev = eval::evaluate(py, self, &table, threads)?;
         PyTable::new(ev.table(Vec::new(), &table))
@@ -276,5 +283,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(workflows::rare, m)?)?;
     m.add_function(wrap_pyfunction!(workflows::sensitivity, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    // The command line's bounds on `--threads` and `--bootstrap`, which the package checks
+    // before a call (railimpact/__init__.py).
+    m.add("MAX_THREADS", railimpact::limits::MAX_THREADS)?;
+    m.add("BOOTSTRAP_RANGE", (railimpact::limits::BOOTSTRAP_MIN, railimpact::limits::BOOTSTRAP_MAX))?;
     Ok(())
 }

@@ -58,7 +58,7 @@ def test_workflow_options_are_checked_like_the_command_lines(tmp_path: Path) -> 
     try:
         study.rare(quantity="slip_lading_1_m", threshold=1.0, seed=1, out=tmp_path / "z", max_undecided_share=1.5)
     except railimpact.RailimpactError as e:
-        assert "--max-undecided-share 1.5" in str(e)
+        assert "max_undecided_share=1.5" in str(e)
     else:
         raise AssertionError("max_undecided_share=1.5 accepted")
     try:
