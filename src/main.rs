@@ -252,8 +252,46 @@ enum Command {
     },
 }
 
+/// A command-line mistake caught by clap, as one `error:` line (like every other refusal): clap's
+/// message with its tips, without the usage and the `--help` hint. `--help` and `--version` are
+/// not mistakes and print as clap prints them, with exit code 0.
+fn clap_refusal(e: &clap::Error) -> Option<String> {
+    use clap::error::ErrorKind;
+    match e.kind() {
+        ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => None,
+        ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            let names: Vec<String> =
+                <Cli as clap::CommandFactory>::command().get_subcommands().map(|c| c.get_name().to_string()).collect();
+            Some(format!("error: a command is needed, one of: {} (`railimpact --help` says more)", names.join(", ")))
+        }
+        _ => {
+            let text = e.render().to_string();
+            let mut paragraphs = text.split("\n\n").map(str::trim).filter(|p| !p.is_empty());
+            let words = |p: &str| p.split_whitespace().collect::<Vec<_>>().join(" ");
+            let mut line = words(paragraphs.next().unwrap_or("error: bad command line"));
+            for tip in paragraphs.filter(|p| p.starts_with("tip:")) {
+                line.push_str("; ");
+                line.push_str(&words(tip));
+            }
+            if !line.starts_with("error:") {
+                line = format!("error: {line}");
+            }
+            Some(line)
+        }
+    }
+}
+
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => match clap_refusal(&e) {
+            Some(line) => {
+                eprintln!("{line}");
+                return ExitCode::from(2);
+            }
+            None => e.exit(),
+        },
+    };
     let result = match cli.command {
         Command::Simulate { study, set, trace, json } => commands::simulate(&study, &set, trace.as_deref(), json),
         Command::Paper { out, studies, threads } => commands::paper(&out, &studies, threads),

@@ -373,3 +373,29 @@ fn gears_reports_the_speed_law_and_the_nearest_loop_baseline() {
     let speeds = std::fs::read_to_string(out.join("test_speeds.csv")).unwrap();
     assert_eq!(speeds.lines().count(), 1 + 2 * 2 * 2, "{speeds}");
 }
+
+/// clap's refusals (a bad number, an unknown flag, a missing argument or command) are one
+/// `error:` line with exit code 2, like every other refusal (issue 27); `--help` and `--version`
+/// still print as clap prints them, with exit code 0.
+#[test]
+fn clap_refusals_are_one_line() {
+    let mc = study("gondola_double_stack_mc.toml");
+    for (args, needles) in [
+        (vec!["sensitivity", &mc, "--samples", "1e12", "--seed", "1"], vec!["--samples", "1e12"]),
+        (vec!["run", &mc, "--samples", "8", "--seed", "1", "--no-such-flag"], vec!["--no-such-flag"]),
+        (vec!["run", &mc, "--samples", "8", "--sed", "1"], vec!["--sed", "--seed"]),
+        (vec!["run", &mc, "--samples", "8"], vec!["--seed"]),
+        (vec!["simulate"], vec!["<STUDY>"]),
+        (vec!["eval", &mc, "--cases", "c.csv", "--out", "o.csv", "--kernel", "fast"], vec!["--kernel", "fast"]),
+        (vec!["no-such-command"], vec!["no-such-command"]),
+        (vec![], vec!["simulate", "--help"]),
+    ] {
+        common::assert_refused(&format!("{args:?}"), &run(&args), &needles, &["Usage", "For more information"]);
+    }
+    for args in [vec!["--help"], vec!["--version"], vec!["run", "--help"], vec!["help", "eval"]] {
+        let o = run(&args);
+        assert_eq!(o.status.code(), Some(0), "{args:?}: {}", stderr(&o));
+        assert!(!o.stdout.is_empty() && o.stderr.is_empty(), "{args:?}: {}", stderr(&o));
+    }
+    assert!(String::from_utf8_lossy(&run(&["run", "--help"]).stdout).contains("Usage: railimpact run"));
+}
