@@ -36,10 +36,10 @@ def test_subset_sampling_covers_a_closed_form_probability() -> None:
     v_star = law.computeQuantile(1.0 - p)[0]
     threshold = study.evaluate_array([[v_star]], ["striking_car.speed_kmh"], ["peak_coupler_force_n"])[0, 0]
 
-    # Subset simulation's own standard deviation ignores the correlation of its Markov chains
-    # (it is too small, and a run that takes one level more lands low): the check is on the
-    # spread of independent runs instead.
-    block = 1000
+    # The check is on the spread of independent runs, not on one run's own interval.
+    # OpenTURNS' settings as docs/python.md advises: 1 / p0 = 10 blocks per level (its Markov
+    # chains take one step per block), each block the N p0 = 100 chains' points, N = 1000.
+    steps, block = 10, 100
     estimates = []
     for seed in range(1, 7):
         calls: list[int] = []
@@ -47,16 +47,41 @@ def test_subset_sampling_covers_a_closed_form_probability() -> None:
         ot.RandomGenerator.SetSeed(seed)
         event = ot.ThresholdEvent(ot.CompositeRandomVector(g, ot.RandomVector(law)), ot.Greater(), threshold)
         algo = ot.SubsetSampling(event)
-        algo.setMaximumOuterSampling(1)
+        algo.setMaximumOuterSampling(steps)
         algo.setBlockSize(block)
         algo.run()
         estimates.append(algo.getResult().getProbabilityEstimate())
         assert algo.getStepsNumber() >= 3
-        # Whole blocks: the first level is one call of `block` points, each later level calls
-        # once per Markov step with one point per chain (block * p0 chains).
-        assert calls[0] == block and min(calls) >= block // 10, f"points per call: {calls}"
+        # Whole blocks: every call of the function is one block.
+        assert calls == [block] * (steps * algo.getStepsNumber()), f"points per call: {calls}"
     mean, sd = float(np.mean(estimates)), float(np.std(estimates, ddof=1))
     assert abs(mean - p) < 3.0 * sd / np.sqrt(len(estimates)), (estimates, p)
+
+
+# The answer of docs/python.md's rare case, P(slip_lading_1_m > 1 m) on securement_direct.toml,
+# by crude Monte Carlo: `railimpact run studies/securement_direct.toml --samples 10000000
+# --seed 2026 --target-cov 0.1 --threshold slip_lading_1_m=1.0` stops after 2 278 400 cases at
+# 4.39e-5 [3.57e-5, 5.34e-5] (100 exceedances).
+SECUREMENT_P = 4.39e-5
+
+
+def test_the_documented_openturns_settings_hold_the_answer_of_the_documented_case() -> None:
+    """docs/python.md's settings (10 blocks of 500 per level) on its case: each run's 95 %
+    interval holds the crude Monte Carlo answer (ten seeds of examples/openturns_subset.py did;
+    two run here)."""
+    study = railimpact.Study(STUDIES / "securement_direct.toml")
+    law = rot.distribution(study)
+    for seed in (1, 2):
+        g = rot.function(study, ["slip_lading_1_m"])
+        ot.RandomGenerator.SetSeed(seed)
+        event = ot.ThresholdEvent(ot.CompositeRandomVector(g, ot.RandomVector(law)), ot.Greater(), 1.0)
+        algo = ot.SubsetSampling(event)
+        algo.setMaximumOuterSampling(10)
+        algo.setBlockSize(500)
+        algo.run()
+        result = algo.getResult()
+        p, sd = result.getProbabilityEstimate(), result.getStandardDeviation()
+        assert abs(p - SECUREMENT_P) <= 1.96 * sd, (seed, p, sd)
 
 
 def test_the_distribution_is_the_law_run_samples(tmp_path: Path) -> None:
