@@ -318,7 +318,7 @@ class Study:
         return self._native.output_names()
 
     def _threads(self, threads: int | None) -> int | None:
-        return _threads("threads", threads) if threads is not None else self.threads
+        return _threads("threads", threads if threads is not None else self.threads)
 
     def evaluate(
         self,

@@ -107,6 +107,9 @@ def test_negative_thread_counts_are_refused(case1: railimpact.Study, mc: railimp
     refused(lambda: railimpact.Study(CASE1, threads=-1), "threads=-1: must be >= 1")
     refused(lambda: railimpact.Study.from_toml(CASE1.read_text(), base_dir=STUDIES, threads=-1), "threads=-1")
     refused(lambda: mc.run(samples=8, seed=1, out=tmp_path / "r", threads=-1), "threads=-1: must be >= 1")
+    later = railimpact.Study(CASE1)
+    later.threads = -1  # the attribute, set after construction
+    refused(lambda: later.evaluate_array(x, [SPEED], FORCE), "threads=-1: must be >= 1")
     refused(lambda: case1.evaluate_array(x, [SPEED], FORCE, threads=2**70), f"threads={2**70}")
     refused(lambda: case1.evaluate_array(x, [SPEED], FORCE, threads=4096), "threads=4096: must be <= 1024")
 
