@@ -7,7 +7,7 @@ use anyhow::Context;
 use railimpact::analysis::{convergence, evaluate_table, mc, paper, sensitivity};
 use railimpact::io::case_file::read_cases;
 use railimpact::io::trace::TraceRecorder;
-use railimpact::io::write_table;
+use railimpact::io::{write_table, OutputDir};
 use railimpact::kernel::{simulate_with, BatchOptions, Isa, Kernel, NoObserver};
 use railimpact::study::{curves::KMH, gear_fit, load_study, setup, CaseTable};
 use std::path::Path;
@@ -105,8 +105,8 @@ pub fn run(a: &SampleArgs, shard: Option<&str>, target_cov: Option<f64>) -> anyh
     }
     let extra = parse_thresholds(&a.threshold)?;
     let out = a.out.clone().unwrap_or_else(|| default_out(&a.study, "mc"));
-    railimpact::io::check_writable_dir(&out)?;
-    let checkpoint = railimpact::analysis::mc::checkpoint::folder_for(&out);
+    let tx = OutputDir::begin(&out)?;
+    let checkpoint = railimpact::analysis::mc::checkpoint::folder_for(&out)?;
     let opts = mc::McOptions {
         samples: a.samples,
         seed: a.seed,
@@ -120,7 +120,7 @@ pub fn run(a: &SampleArgs, shard: Option<&str>, target_cov: Option<f64>) -> anyh
     let bar = Progress::new(a.samples, a.quiet);
     let result = mc::run(&study, &opts, &|k| bar.inc(k))?;
     bar.finish();
-    mc::write_run(&out, &result)?;
+    mc::write_run(tx, &result)?;
     railimpact::analysis::mc::checkpoint::remove(&checkpoint)?;
     if !a.quiet {
         let f = &result.facts;
@@ -195,11 +195,11 @@ pub fn sensitivity(a: &SampleArgs, bootstrap: usize) -> anyhow::Result<()> {
     };
     sensitivity::check(&study, &opts)?;
     let out = a.out.clone().unwrap_or_else(|| default_out(&a.study, "sensitivity"));
-    railimpact::io::check_writable_dir(&out)?;
+    let tx = OutputDir::begin(&out)?;
     let bar = Progress::new(a.samples * (study.random.len() + 2), a.quiet);
     let result = sensitivity::run(&study, &opts, &|k| bar.inc(k))?;
     bar.finish();
-    sensitivity::write_report(&out, &result)?;
+    sensitivity::write_report(tx, &result)?;
     if !a.quiet {
         eprintln!(
             "{} runs in {:.2} s ({:.3e} case-steps/s); wrote {}/sobol.parquet, regression.parquet, report.md, sobol.svg",
@@ -229,7 +229,7 @@ pub fn rare(a: &RareArgs) -> anyhow::Result<()> {
     };
     rare::check(&study, &opts)?;
     let out = a.out.clone().unwrap_or_else(|| default_out(&a.study, "rare"));
-    railimpact::io::check_writable_dir(&out)?;
+    let tx = OutputDir::begin(&out)?;
     let bar = Progress::open_ended(a.quiet);
     let result = rare::run(&study, &opts, &|k| bar.inc(k))?;
     bar.finish();
@@ -245,7 +245,7 @@ pub fn rare(a: &RareArgs) -> anyhow::Result<()> {
         command.push_str(&format!(" --set '{s}'"));
     }
     command.push_str(&format!(" --out {}", out.display()));
-    rare::write_rare(&out, &result, &command)?;
+    rare::write_rare(tx, &result, &command)?;
     if !a.quiet {
         let f = &result.facts;
         eprintln!(
@@ -257,10 +257,10 @@ pub fn rare(a: &RareArgs) -> anyhow::Result<()> {
 }
 
 pub fn merge(dirs: &[std::path::PathBuf], out: &Path) -> anyhow::Result<()> {
-    railimpact::io::check_writable_dir(out)?;
+    let tx = OutputDir::begin(out)?;
     let refs: Vec<&Path> = dirs.iter().map(|d| d.as_path()).collect();
     let merged = mc::merge(&refs)?;
-    mc::write_run(out, &merged)?;
+    mc::write_run(tx, &merged)?;
     eprintln!("merged {} shards, {} cases, into {}", dirs.len(), merged.rows(), out.display());
     Ok(())
 }
@@ -268,13 +268,13 @@ pub fn merge(dirs: &[std::path::PathBuf], out: &Path) -> anyhow::Result<()> {
 pub fn compare(dirs: &[std::path::PathBuf], quantity: &str, out: &Path, unpaired: bool) -> anyhow::Result<()> {
     use railimpact::analysis::compare::{read_method, write_comparison};
     use railimpact::analysis::pairing::check_pairing;
-    railimpact::io::check_writable_dir(out)?;
+    let tx = OutputDir::begin(out)?;
     let methods = dirs.iter().map(|d| read_method(d, quantity)).collect::<Result<Vec<_>, _>>()?;
     let pairing = check_pairing(&methods, unpaired)?;
     let shown: Vec<String> = dirs.iter().map(|d| d.display().to_string()).collect();
     let flag = if unpaired { " --unpaired" } else { "" };
     let command = format!("railimpact compare {} --quantity {quantity} --out {}{flag}", shown.join(" "), out.display());
-    write_comparison(out, &methods, quantity, &command, &pairing)?;
+    write_comparison(tx, &methods, quantity, &command, &pairing)?;
     eprintln!(
         "compared {} runs; wrote {}/comparison.md, comparison.svg, comparison.parquet",
         methods.len(),
@@ -341,10 +341,10 @@ pub fn simulate(path: &Path, set: &[String], trace: Option<&Path>, json: bool) -
 
 pub fn paper(out: &Path, studies: &Path, threads: Option<usize>) -> anyhow::Result<()> {
     check_threads(threads)?;
-    railimpact::io::check_writable_dir(out)?;
     let cases = paper::load_cases(studies)?;
+    let tx = OutputDir::begin(out)?;
     let rows = paper::run(&cases, &BatchOptions::with_threads(threads)?)?;
-    paper::write_outputs(out, &cases, &rows)?;
+    paper::write_outputs(tx, &cases, &rows)?;
     out_raw!("{}", paper::markdown(&rows));
     out!(
         "wrote {}: paper_cases.csv, paper_cases.parquet, paper_cases.md, gear_fit_residuals.csv, figure6-9 SVGs",
@@ -363,7 +363,8 @@ pub fn rail_test(path: &Path, set: &[String], out: Option<&Path>) -> anyhow::Res
     let md = railimpact::analysis::rail_test::report(&study, &impacts);
     out_raw!("{md}");
     if let Some(file) = out {
-        railimpact::io::write_atomic(file, md.as_bytes())?;
+        let marked = format!("{md}\n{}\n", railimpact::io::output::MARKDOWN_MARK);
+        railimpact::io::write_atomic(file, marked.as_bytes())?;
         out!("wrote {}", file.display());
     }
     Ok(())
@@ -371,8 +372,8 @@ pub fn rail_test(path: &Path, set: &[String], out: Option<&Path>) -> anyhow::Res
 
 pub fn gears(path: &Path, set: &[String], library: &[std::path::PathBuf], out: &Path) -> anyhow::Result<()> {
     use railimpact::analysis::gears;
-    railimpact::io::check_writable_dir(out)?;
     let study = load_study(path, set)?;
+    let tx = OutputDir::begin(out)?;
     let fit = gear_fit(&study)?;
     let mut entries = vec![(study.draft_gear.curves_path.display().to_string(), study.draft_gear.loops.clone())];
     for file in library {
@@ -381,7 +382,7 @@ pub fn gears(path: &Path, set: &[String], library: &[std::path::PathBuf], out: &
     let loo = gears::leave_one_out(&study)?;
     let impacts = gears::test_speed_impacts(&study, &entries)?;
     let report = gears::markdown(&study, &fit, &loo, &impacts);
-    gears::write_outputs(out, &report, &loo, &impacts)?;
+    gears::write_outputs(tx, &report, &loo, &impacts)?;
     out_raw!("{report}");
     out!("wrote {}: gears.md, leave_one_out.csv, test_speeds.csv", out.display());
     Ok(())

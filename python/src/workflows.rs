@@ -103,8 +103,8 @@ pub fn run(
         }
     }
     let batch = crate::pool::batch(threads)?;
-    railimpact::io::check_writable_dir(&out).map_err(to_py)?;
-    let ck = checkpoint::folder_for(&out);
+    let tx = railimpact::io::OutputDir::begin(&out).map_err(to_py)?;
+    let ck = checkpoint::folder_for(&out).map_err(to_py)?;
     let opts = mc::McOptions {
         samples,
         seed,
@@ -118,7 +118,7 @@ pub fn run(
     let s = &study.study;
     released(py, &batch, || {
         let result = mc::run(s, &opts, &|_| {})?;
-        mc::write_run(&out, &result)?;
+        mc::write_run(tx, &result)?;
         checkpoint::remove(&ck)
     })?;
     py.check_signals()?;
@@ -161,7 +161,7 @@ pub fn rare(
         batch: batch.clone(),
     };
     rare_mod::check(&study.study, &opts).map_err(crate::input_err)?;
-    railimpact::io::check_writable_dir(&out).map_err(to_py)?;
+    let tx = railimpact::io::OutputDir::begin(&out).map_err(to_py)?;
     let mut command = format!(
         "railimpact rare {} --quantity {quantity} --threshold {threshold} --seed {seed} --per-level {per_level} --p0 {p0} --level {level} --max-levels {max_levels}",
         study.study.file
@@ -176,7 +176,7 @@ pub fn rare(
     let s = &study.study;
     released(py, &batch, || {
         let result = rare_mod::run(s, &opts, &|_| {})?;
-        rare_mod::write_rare(&out, &result, &command)
+        rare_mod::write_rare(tx, &result, &command)
     })?;
     py.check_signals()?;
     Ok(out)
@@ -205,11 +205,11 @@ pub fn sensitivity(
     let batch = crate::pool::batch(threads)?;
     let opts =
         sens::SensOptions { samples, seed, bootstrap, level, extra_thresholds: thresholds, batch: batch.clone() };
-    railimpact::io::check_writable_dir(&out).map_err(to_py)?;
+    let tx = railimpact::io::OutputDir::begin(&out).map_err(to_py)?;
     let s = &study.study;
     released(py, &batch, || {
         let result = sens::run(s, &opts, &|_| {})?;
-        sens::write_report(&out, &result)
+        sens::write_report(tx, &result)
     })?;
     py.check_signals()?;
     Ok(out)

@@ -169,14 +169,16 @@ pub fn read_method(dir: &Path, quantity: &str) -> Result<Method> {
     })
 }
 
-/// Writes `comparison.md`, `comparison.svg` and `comparison.parquet` into `out`.
+/// Writes `comparison.md`, `comparison.svg` and `comparison.parquet` into the folder `tx` (taken
+/// before the work), as a unit.
 pub fn write_comparison(
-    out: &Path,
+    tx: crate::io::OutputDir,
     methods: &[Method],
     quantity: &str,
     command: &str,
     pairing: &Pairing,
 ) -> Result<()> {
+    let out = tx.path();
     let mut s = String::new();
     let _ = writeln!(s, "# Securement methods compared: P({quantity} > limit)\n");
     let _ = writeln!(s, "From `{command}`.\n");
@@ -282,7 +284,8 @@ pub fn write_comparison(
     t.columns.insert(0, Column::Str(label(&|m| m.title.clone())));
     t.names.insert(1, "run".into());
     t.columns.insert(1, Column::Str(label(&|m| m.dir.clone())));
-    write_table(&out.join("comparison.parquet"), &t)
+    write_table(&out.join("comparison.parquet"), &t)?;
+    tx.commit()
 }
 
 /// The loading rules' static verdict (from each run's `run.json`) beside the probability of a

@@ -14,7 +14,6 @@ use crate::kernel::{simulate, CaseOutputs};
 use crate::study::{curves::KMH, gear_fit, setup, Study};
 use rayon::prelude::*;
 use std::fmt::Write as _;
-use std::path::Path;
 
 /// The speeds of MIL-STD-810 Method 526's rail impact test, 6 and 8 mph (km/h).
 pub const TEST_SPEEDS_KMH: [f64; 2] = [9.7, 12.9];
@@ -265,9 +264,9 @@ pub fn markdown(study: &Study, fit: &GearFit, loo: &[LooRow], impacts: &[ImpactR
     s
 }
 
-/// Writes `gears.md`, `leave_one_out.csv` and `test_speeds.csv` under `out` as a unit.
-pub fn write_outputs(out: &Path, report: &str, loo: &[LooRow], impacts: &[ImpactRow]) -> Result<()> {
-    let tx = crate::io::OutputDir::begin(out)?;
+/// Writes `gears.md`, `leave_one_out.csv` and `test_speeds.csv` into the folder `tx` (taken
+/// before the work), as a unit.
+pub fn write_outputs(tx: crate::io::OutputDir, report: &str, loo: &[LooRow], impacts: &[ImpactRow]) -> Result<()> {
     let dir = tx.path();
     write_atomic(&dir.join("gears.md"), report.as_bytes())?;
     write_table(&dir.join("leave_one_out.csv"), &loo_table(loo))?;

@@ -148,9 +148,8 @@ pub fn residual_table(fit: &GearFit) -> Table {
     t
 }
 
-/// Writes every output of the paper command under `out`.
-pub fn write_outputs(out: &Path, cases: &[PaperCase], rows: &[PaperRow]) -> Result<()> {
-    let tx = crate::io::OutputDir::begin(out)?;
+/// Writes every output of the paper command into the folder `tx` (taken before the work), as a unit.
+pub fn write_outputs(tx: crate::io::OutputDir, cases: &[PaperCase], rows: &[PaperRow]) -> Result<()> {
     let out = tx.path();
     let t = table(rows);
     write_table(&out.join("paper_cases.csv"), &t)?;

@@ -39,8 +39,16 @@ pub enum OutputProblem {
     NotWritable { kind: std::io::ErrorKind },
     #[error("another run is writing to it (it holds the lock {})", .lock.display())]
     Locked { lock: PathBuf },
-    #[error("holds `{entry}`, which this run does not write: not replacing the folder (move it away or choose another output folder)")]
+    #[error("holds `{entry}`, which railimpact did not write: not replacing the folder (move it away or choose another output folder)")]
     Foreign { entry: String },
+    #[error("holds `{entry}`, changed since railimpact wrote it: not replacing the folder (move it away or choose another output folder)")]
+    Changed { entry: String },
+    #[error("is not a railimpact output folder (no .railimpact-output.json marker; it holds `{entry}`): not writing into it (choose a new or empty folder)")]
+    NotOurs { entry: String },
+    #[error("{} is in the way: railimpact did not write it, so it does not remove it (move it away)", .path.display())]
+    InTheWay { path: PathBuf },
+    #[error("exists and is not a file railimpact wrote (railimpact replaces only its own Parquet and Markdown files; a CSV carries no mark): not replacing it (move it away or choose another name)")]
+    NotOurFile,
     #[error("has no name to write a folder beside: give a named folder")]
     NoName,
 }

@@ -1,12 +1,16 @@
-//! Files out: column tables as CSV or Parquet ([`table`]), time histories ([`trace`]) and SVG
-//! charts ([`plot`]). Every file is written atomically, a run's folder as a unit, and output
-//! paths are checked before a run starts ([`output`]).
+//! Files in and out: case tables read ([`case_file`]); column tables written as CSV or Parquet
+//! ([`table`]), time histories ([`trace`]) and SVG charts ([`plot`]). Every file is written
+//! atomically and replaces only a file the tool wrote ([`output`]); a command's folder is written
+//! as a unit, replaces only a folder the tool wrote, and is checked and locked before the command
+//! computes ([`output_dir`]).
 
 pub mod case_file;
 pub mod output;
+pub mod output_dir;
 pub mod plot;
 pub mod table;
 pub mod trace;
 
-pub use output::{check_writable_dir, check_writable_file, write_atomic, OutputDir};
+pub use output::{check_writable_file, write_atomic};
+pub use output_dir::OutputDir;
 pub use table::{write_table, Column, Table};

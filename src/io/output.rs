@@ -1,17 +1,14 @@
-//! Where outputs land, and how they get there safely.
+//! Where single output files land, and how they get there safely.
 //!
-//! A single file ([`write_atomic`]) is written to a temporary sibling and renamed into place; a
-//! symbolic link is written through (the file it points to is replaced, in that file's folder, and
-//! the link stays), and a device, FIFO or socket is never replaced. A run's folder
-//! ([`OutputDir`]) is written as a unit: every file goes into `.<name>.tmp-<pid>` beside it, and
-//! [`OutputDir::commit`] swaps the finished folder into place (`.<name>.new-<pid>`, the old folder
-//! renamed to `.<name>.old-<pid>`, the new one renamed in, the old one removed), so a reader sees
-//! all of one run or none of it. A lock file `.<name>.lock` beside the folder keeps a second
-//! writer out; the temporaries a killed writer left are cleaned up by the next one, a finished but
-//! not yet swapped folder rolled forward. A folder holding files this run does not write is not
-//! replaced. [`check_writable_file`] and [`check_writable_dir`] tell before any computing whether
-//! an output path will do, leaving nothing behind. Path mistakes are [`Error::OutputPath`]
-//! (exit code 2).
+//! A file ([`write_atomic`]) is written to the temporary sibling `.<name>.railimpact-tmp`
+//! (locked while written: a second writer of the same file is refused) and renamed into place;
+//! a symbolic link is written through (the file it points to is replaced, in that file's folder,
+//! and the link stays), and a device, FIFO or socket is never replaced. An existing file is
+//! replaced only when the tool wrote it ([`is_own_file`]: Parquet whose metadata names the tool,
+//! Markdown ending with its mark); a CSV file, which carries no mark, or any file of the user's
+//! is refused. [`check_writable_file`] tells before any computing whether an output path will
+//! do, leaving nothing behind. A command's folder is [`super::output_dir`]'s. Path mistakes are
+//! [`Error::OutputPath`] (exit code 2).
 
 use crate::error::{Error, OutputProblem, Result};
 use crate::limits::special_kind;
@@ -26,7 +23,7 @@ pub const ABORT_AFTER_ENV: &str = "RAILIMPACT_TEST_ABORT_AFTER_FILES";
 static STEPS_DONE: AtomicUsize = AtomicUsize::new(0);
 
 /// Counts one output step and aborts the process when the test hook says so.
-fn step_done() {
+pub(crate) fn step_done() {
     static LIMIT: std::sync::OnceLock<Option<usize>> = std::sync::OnceLock::new();
     let limit = *LIMIT.get_or_init(|| std::env::var(ABORT_AFTER_ENV).ok().and_then(|v| v.parse().ok()));
     if let Some(k) = limit {
@@ -63,7 +60,7 @@ pub fn output_error(path: &Path, e: std::io::Error) -> Error {
 }
 
 /// Follows a chain of symbolic links at `path` (dangling ones too) to the path a write lands on.
-fn follow_links(path: &Path) -> Result<PathBuf> {
+pub(crate) fn follow_links(path: &Path) -> Result<PathBuf> {
     let mut p = path.to_path_buf();
     for _ in 0..40 {
         match std::fs::symlink_metadata(&p) {
@@ -94,7 +91,7 @@ pub fn resolve_output_file(path: &Path) -> Result<PathBuf> {
 }
 
 /// The folder a path's file goes in (`.` for a bare name).
-fn parent_of(path: &Path) -> &Path {
+pub(crate) fn parent_of(path: &Path) -> &Path {
     path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."))
 }
 
@@ -104,7 +101,7 @@ fn file_name(path: &Path) -> String {
 
 /// Checks that the nearest existing ancestor of `dir` (itself included) is a writable folder, by
 /// creating and removing a probe file in it.
-fn check_creatable(dir: &Path, reported: &Path) -> Result<()> {
+pub(crate) fn check_creatable(dir: &Path, reported: &Path) -> Result<()> {
     let existing = dir.ancestors().find(|a| a.as_os_str().is_empty() || std::fs::metadata(a).is_ok());
     let existing = match existing {
         Some(a) if a.as_os_str().is_empty() => Path::new("."),
@@ -120,79 +117,68 @@ fn check_creatable(dir: &Path, reported: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Checks, before any computing, that a file can be written at `path`; writes nothing.
+/// The last line of a Markdown file the tool writes at a path the user gave (`rail-test --out`):
+/// how the tool knows the file as its own when it is asked to write it again.
+pub const MARKDOWN_MARK: &str = "<!-- written by railimpact -->";
+
+/// The key of the Parquet key-value metadata entry every Parquet file of the tool's carries
+/// (value `railimpact`).
+pub const PARQUET_MARK_KEY: &str = "written_by";
+
+/// Is the regular file at `path` one the tool wrote: Parquet whose metadata names the tool, or
+/// Markdown ending with [`MARKDOWN_MARK`]? (A CSV file carries no mark.)
+pub fn is_own_file(path: &Path) -> bool {
+    use std::io::{Read, Seek, SeekFrom};
+    let Ok(mut f) = std::fs::File::open(path) else { return false };
+    let len = f.metadata().map_or(0, |m| m.len());
+    let mut tail = vec![0u8; len.min(256) as usize];
+    if f.seek(SeekFrom::End(-(tail.len() as i64))).is_err() || f.read_exact(&mut tail).is_err() {
+        return false;
+    }
+    if tail.ends_with(b"PAR1") {
+        use parquet::file::reader::FileReader;
+        let Ok(reader) = parquet::file::reader::SerializedFileReader::new(f) else { return false };
+        let kv = reader.metadata().file_metadata().key_value_metadata().cloned().unwrap_or_default();
+        return kv.iter().any(|e| e.key == PARQUET_MARK_KEY && e.value.as_deref() == Some("railimpact"));
+    }
+    String::from_utf8_lossy(&tail).trim_end().ends_with(MARKDOWN_MARK)
+}
+
+/// Refuses to replace an existing file at `target` (reported as `given`) that the tool did not
+/// write.
+fn check_replaceable_file(target: &Path, given: &Path) -> Result<()> {
+    match std::fs::symlink_metadata(target) {
+        Ok(m) if m.is_file() && !is_own_file(target) => Err(problem(given, OutputProblem::NotOurFile)),
+        _ => Ok(()),
+    }
+}
+
+/// Checks, before any computing, that a file can be written at `path` (nothing there, or a file
+/// the tool wrote, in a place that can be written); writes nothing.
 pub fn check_writable_file(path: &Path) -> Result<()> {
     let target = resolve_output_file(path)?;
+    check_replaceable_file(&target, path)?;
     check_creatable(parent_of(&target), path)
 }
 
-/// Checks, before any computing, that a run's folder can be written at `path` (an existing
-/// folder or a new one, in a writable place, not held by another run); writes nothing.
-pub fn check_writable_dir(path: &Path) -> Result<()> {
-    let target = dir_target(path)?;
-    let parent = parent_of(&target);
-    check_creatable(parent, path)?;
-    let lock = lock_path(&target);
-    if let Ok(f) = std::fs::File::open(&lock) {
-        if let Err(std::fs::TryLockError::WouldBlock) = f.try_lock() {
-            return Err(problem(path, OutputProblem::Locked { lock }));
-        }
-    }
-    Ok(())
-}
-
-/// Where a run's folder at `path` lands: links followed, an existing folder by its canonical
-/// path (so that `.` has a name and a parent); refuses a file and the root.
-fn dir_target(path: &Path) -> Result<PathBuf> {
-    let target = follow_links(path)?;
-    let target = match std::fs::metadata(&target) {
-        Ok(m) if !m.is_dir() => return Err(problem(path, OutputProblem::IsFile)),
-        Ok(_) => std::fs::canonicalize(&target).map_err(|e| output_error(path, e))?,
-        Err(_) => target,
-    };
-    if target.file_name().is_none() {
-        return Err(problem(path, OutputProblem::NoName));
-    }
-    Ok(target)
-}
-
-fn lock_path(target: &Path) -> PathBuf {
-    parent_of(target).join(format!(".{}.lock", file_name(target)))
-}
-
-/// Is process `pid` alive? (Linux: `/proc/<pid>` exists; elsewhere assumed dead.)
-fn alive(pid: u32) -> bool {
-    Path::new("/proc/self").exists() && Path::new("/proc").join(pid.to_string()).exists()
-}
-
-/// Entries of `dir` named `<prefix><pid>` of a process other than this one that is not alive.
-fn stale(dir: &Path, prefix: &str) -> Vec<PathBuf> {
-    let Ok(entries) = std::fs::read_dir(dir) else { return Vec::new() };
-    entries
-        .filter_map(|e| e.ok())
-        .filter(|e| {
-            let name = e.file_name();
-            let pid = name.to_str().and_then(|n| n.strip_prefix(prefix)).and_then(|p| p.parse::<u32>().ok());
-            pid.is_some_and(|pid| pid != std::process::id() && !alive(pid))
-        })
-        .map(|e| e.path())
-        .collect()
-}
-
 /// Writes `bytes` to `path` through a temporary file and a rename, in the folder of the file a
-/// symbolic link at `path` points to; refuses to replace a folder or a special file.
+/// symbolic link at `path` points to; refuses to replace a folder, a special file or a file the
+/// tool did not write.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    write_atomic_uncounted(path, bytes)?;
+    write_through_temporary(path, bytes, true)?;
     step_done();
     Ok(())
 }
 
-/// [`write_atomic`] without counting a step of the output test hook: for files that are not
-/// part of a run's outputs (its checkpoint).
+/// [`write_atomic`] for the tool's own working files (a checkpoint's chunks and records, in a
+/// folder of its own): replaces what is there, and is not counted by the output test hook.
 pub fn write_atomic_uncounted(path: &Path, bytes: &[u8]) -> Result<()> {
-    let (target, tmp) = temporary_for(path)?;
+    write_through_temporary(path, bytes, false)
+}
+
+fn write_through_temporary(path: &Path, bytes: &[u8], check_owner: bool) -> Result<()> {
+    let (target, tmp, mut f) = temporary_for(path, check_owner)?;
     let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
         f.sync_all()?;
         std::fs::rename(&tmp, &target)
@@ -204,18 +190,40 @@ pub fn write_atomic_uncounted(path: &Path, bytes: &[u8]) -> Result<()> {
     Ok(())
 }
 
-/// Where a file for `path` lands (links followed) and the temporary sibling it is written to
-/// first; the temporaries of killed writers are removed.
-fn temporary_for(path: &Path) -> Result<(PathBuf, PathBuf)> {
+/// Where a file for `path` lands (links followed), and its temporary sibling
+/// `.<name>.railimpact-tmp`, opened empty and locked: a temporary a killed writer left is taken
+/// over, one a live writer holds is refused.
+fn temporary_for(path: &Path, check_owner: bool) -> Result<(PathBuf, PathBuf, std::fs::File)> {
+    use std::os::unix::fs::MetadataExt;
     let target = resolve_output_file(path)?;
+    if check_owner {
+        check_replaceable_file(&target, path)?;
+    }
     let dir = parent_of(&target);
     std::fs::create_dir_all(dir).map_err(|e| output_error(path, e))?;
-    let name = file_name(&target);
-    for old in stale(dir, &format!(".{name}.tmp-")) {
-        let _ = std::fs::remove_file(old);
+    let tmp = dir.join(format!(".{}.railimpact-tmp", file_name(&target)));
+    for _ in 0..100 {
+        let f = std::fs::OpenOptions::new()
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(&tmp)
+            .map_err(|e| output_error(path, e))?;
+        match f.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                return Err(problem(path, OutputProblem::Locked { lock: tmp }));
+            }
+            Err(std::fs::TryLockError::Error(e)) => return Err(output_error(path, e)),
+        }
+        // A writer that finished renamed the file away: lock the one now at the name.
+        let held = f.metadata().map_err(|e| output_error(path, e))?;
+        if std::fs::symlink_metadata(&tmp).is_ok_and(|m| m.ino() == held.ino() && m.dev() == held.dev()) {
+            f.set_len(0).map_err(|e| output_error(path, e))?;
+            return Ok((target, tmp, f));
+        }
     }
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    Ok((target, tmp))
+    Err(problem(path, OutputProblem::Locked { lock: tmp }))
 }
 
 /// A file written in pieces, atomically: the bytes go to a temporary sibling (as in
@@ -234,8 +242,7 @@ pub struct AtomicFile {
 impl AtomicFile {
     /// Opens the temporary file for `path`.
     pub fn create(path: &Path) -> Result<AtomicFile> {
-        let (target, tmp) = temporary_for(path)?;
-        let file = std::fs::File::create(&tmp).map_err(|e| output_error(path, e))?;
+        let (target, tmp, file) = temporary_for(path, true)?;
         Ok(AtomicFile {
             given: path.to_path_buf(),
             target,
@@ -279,125 +286,6 @@ impl Drop for AtomicFile {
     }
 }
 
-/// A run's output folder being written: files go into [`OutputDir::path`], and
-/// [`OutputDir::commit`] puts them all in place at once. Dropped without a commit, it removes
-/// what it wrote.
-#[derive(Debug)]
-pub struct OutputDir {
-    /// The folder as given.
-    given: PathBuf,
-    /// Where it lands (symbolic links followed).
-    target: PathBuf,
-    tmp: PathBuf,
-    /// Held until the commit ends; the lock is released when it closes.
-    _lock: std::fs::File,
-    committed: bool,
-}
-
-impl OutputDir {
-    /// Takes the lock on `path`, cleans up after writers that were killed, and opens the
-    /// temporary folder.
-    pub fn begin(path: &Path) -> Result<OutputDir> {
-        let target = dir_target(path)?;
-        let parent = parent_of(&target).to_path_buf();
-        std::fs::create_dir_all(&parent).map_err(|e| output_error(path, e))?;
-        let lock = lock_path(&target);
-        let file = std::fs::File::create(&lock).map_err(|e| output_error(path, e))?;
-        match file.try_lock() {
-            Ok(()) => {}
-            Err(std::fs::TryLockError::WouldBlock) => return Err(problem(path, OutputProblem::Locked { lock })),
-            Err(std::fs::TryLockError::Error(e)) => return Err(output_error(path, e)),
-        }
-        let name = file_name(&target);
-        // A finished folder whose swap was cut short is rolled forward; unfinished ones removed.
-        for new in stale(&parent, &format!(".{name}.new-")) {
-            if !target.exists() && std::fs::rename(&new, &target).is_ok() {
-                continue;
-            }
-            let _ = std::fs::remove_dir_all(new);
-        }
-        for prefix in ["tmp", "old"] {
-            for old in stale(&parent, &format!(".{name}.{prefix}-")) {
-                let _ = std::fs::remove_dir_all(old);
-            }
-        }
-        let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
-        if tmp.exists() {
-            std::fs::remove_dir_all(&tmp).map_err(|e| output_error(path, e))?;
-        }
-        std::fs::create_dir(&tmp).map_err(|e| output_error(path, e))?;
-        Ok(OutputDir { given: path.to_path_buf(), target, tmp, _lock: file, committed: false })
-    }
-
-    /// The folder to write this run's files into.
-    pub fn path(&self) -> &Path {
-        &self.tmp
-    }
-
-    /// Puts the written folder in place of the old one. Refuses (and leaves the old folder as it
-    /// was) when the old folder holds a file this run did not write.
-    pub fn commit(mut self) -> Result<()> {
-        let given = self.given.clone();
-        let err = |e| output_error(&given, e);
-        let names = |dir: &Path| -> std::io::Result<Vec<String>> {
-            let mut v = Vec::new();
-            for e in std::fs::read_dir(dir)? {
-                v.push(e?.file_name().to_string_lossy().into_owned());
-            }
-            Ok(v)
-        };
-        let new_names = names(&self.tmp).map_err(err)?;
-        let exists = self.target.exists();
-        if exists {
-            let ours = |n: &String| new_names.contains(n) || (n.starts_with('.') && n.contains(".tmp"));
-            if let Some(foreign) = names(&self.target).map_err(err)?.into_iter().find(|n| !ours(n)) {
-                return Err(problem(&self.given, OutputProblem::Foreign { entry: foreign }));
-            }
-        }
-        sync_dir(&self.tmp);
-        let parent = parent_of(&self.target).to_path_buf();
-        let name = file_name(&self.target);
-        let pid = std::process::id();
-        let new = parent.join(format!(".{name}.new-{pid}"));
-        std::fs::rename(&self.tmp, &new).map_err(err)?;
-        self.tmp = new.clone();
-        step_done();
-        let old = parent.join(format!(".{name}.old-{pid}"));
-        if exists {
-            std::fs::rename(&self.target, &old).map_err(err)?;
-            step_done();
-        }
-        if let Err(e) = std::fs::rename(&new, &self.target) {
-            if exists {
-                let _ = std::fs::rename(&old, &self.target);
-            }
-            return Err(err(e));
-        }
-        self.committed = true;
-        step_done();
-        if exists {
-            let _ = std::fs::remove_dir_all(&old);
-        }
-        sync_dir(&parent);
-        Ok(())
-    }
-}
-
-impl Drop for OutputDir {
-    fn drop(&mut self) {
-        if !self.committed {
-            let _ = std::fs::remove_dir_all(&self.tmp);
-        }
-    }
-}
-
-/// Flushes a folder's entries to disk (best effort).
-fn sync_dir(dir: &Path) {
-    if let Ok(d) = std::fs::File::open(dir) {
-        let _ = d.sync_all();
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -415,8 +303,8 @@ mod tests {
         let tmp = tempfile::tempdir().unwrap();
         let before: Vec<_> = std::fs::read_dir(tmp.path()).unwrap().collect();
         check_writable_file(&tmp.path().join("a/b/c.csv")).unwrap();
-        check_writable_dir(&tmp.path().join("run")).unwrap();
-        check_writable_dir(tmp.path()).unwrap();
+        let dir = crate::io::OutputDir::begin(&tmp.path().join("run")).unwrap();
+        drop(dir);
         assert_eq!(std::fs::read_dir(tmp.path()).unwrap().count(), before.len());
     }
 }

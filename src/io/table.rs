@@ -104,9 +104,11 @@ fn schema_of(t: &Table) -> Arc<Schema> {
     Arc::new(Schema::new(fields))
 }
 
-/// How every Parquet file here is written (Snappy, the writer's defaults otherwise).
+/// How every Parquet file here is written: Snappy, the tool's mark in the key-value metadata
+/// ([`super::output::is_own_file`]), the writer's defaults otherwise.
 pub fn writer_properties() -> WriterProperties {
-    WriterProperties::builder().set_compression(Compression::SNAPPY).build()
+    let mark = parquet::file::metadata::KeyValue::new(super::output::PARQUET_MARK_KEY.into(), "railimpact".to_string());
+    WriterProperties::builder().set_compression(Compression::SNAPPY).set_key_value_metadata(Some(vec![mark])).build()
 }
 
 /// A table as one Arrow record batch, with the schema its Parquet files have.

@@ -24,12 +24,32 @@ use statrs::distribution::{ContinuousCDF, Normal};
 
 pub use crate::error::DesignError;
 
+/// What makes a design, less its seed and size: the inputs and their laws, Latin hypercube or
+/// not, the rank correlations. A run file keeps it, so that the inputs of any of its cases can be
+/// drawn again from the seed the file states, and checked against the cases it holds.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct DesignSpec {
+    pub names: Vec<String>,
+    pub dists: Vec<Dist>,
+    pub latin_hypercube: bool,
+    /// Spearman rank correlations `(i, j, ρ_s)`.
+    pub correlations: Vec<(usize, usize, f64)>,
+}
+
+impl DesignSpec {
+    /// The design of this spec for `n` cases with `seed`.
+    pub fn design(&self, seed: u64, n: usize) -> Result<Design, DesignError> {
+        Design::new(self.names.clone(), self.dists.clone(), self.latin_hypercube, &self.correlations, seed, n)
+    }
+}
+
 /// A design: how to draw the random inputs of case `i`.
 #[derive(Debug, Clone)]
 pub struct Design {
     pub names: Vec<String>,
     dists: Vec<Dist>,
     seed: u64,
+    correlations: Vec<(usize, usize, f64)>,
     /// Per input, a permutation of `0..n` (Latin hypercube only).
     lhs: Option<Vec<Vec<u32>>>,
     /// Lower Cholesky factor of the normal-score correlation (copula only), row-major.
@@ -94,7 +114,22 @@ impl Design {
                 .collect()
         });
         let chol = if correlations.is_empty() { None } else { Some(copula_cholesky(d, correlations)?) };
-        Ok(Design { names, dists, seed, lhs, chol, n })
+        Ok(Design { names, dists, seed, correlations: correlations.to_vec(), lhs, chol, n })
+    }
+
+    /// What makes this design, less its seed and size.
+    pub fn spec(&self) -> DesignSpec {
+        DesignSpec {
+            names: self.names.clone(),
+            dists: self.dists.clone(),
+            latin_hypercube: self.lhs.is_some(),
+            correlations: self.correlations.clone(),
+        }
+    }
+
+    /// The seed the inputs are drawn with.
+    pub fn seed(&self) -> u64 {
+        self.seed
     }
 
     /// Number of random inputs.

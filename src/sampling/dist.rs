@@ -7,7 +7,7 @@ use statrs::distribution::{Beta, Continuous, ContinuousCDF, Normal};
 use statrs::function::gamma::gamma;
 
 /// A distribution of one scalar parameter (in the parameter's file unit).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Dist {
     Normal { mean: f64, sd: f64 },
     TruncNormal { mean: f64, sd: f64, min: f64, max: f64 },

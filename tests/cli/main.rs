@@ -1,4 +1,5 @@
-//! The command-line test binary: the commands end to end, output paths, resuming a run,
+//! The command-line test binary: the commands end to end, output paths, output folders
+//! (ownership, one writer, written as a unit), resuming a run,
 //! `sensitivity`, `compare` and `--shard env`.
 
 #[path = "../common/mod.rs"]
@@ -10,6 +11,7 @@ mod compare;
 mod docs;
 mod layers;
 mod output_paths;
+mod ownership;
 mod resume;
 mod sensitivity;
 mod shard_env;

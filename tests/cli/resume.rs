@@ -37,7 +37,8 @@ fn a_run_killed_at_three_moments_resumes_to_byte_identical_files() {
     let tmp = tempfile::tempdir().unwrap();
     let reference = tmp.path().join("reference");
     assert!(run(&reference).status.success());
-    let partial = |out: &Path| out.with_file_name(format!(".{}.partial", out.file_name().unwrap().to_string_lossy()));
+    let partial =
+        |out: &Path| out.with_file_name(format!(".{}.railimpact-partial", out.file_name().unwrap().to_string_lossy()));
     assert!(!partial(&reference).exists(), "the checkpoint is removed after a complete run");
     // Killed right after its first, second and last chunk (before any output is written).
     for k in 1..=3 {
@@ -74,7 +75,7 @@ fn a_restart_with_other_arguments_is_refused_and_keeps_the_partial_run() {
     assert!(!killed.status.success());
     let other = command(&out, "10").output().unwrap();
     common::assert_refused("other seed", &other, &["partial", "--seed"], &["panicked"]);
-    let partial = tmp.path().join(".o.partial");
+    let partial = tmp.path().join(".o.railimpact-partial");
     assert!(partial.join("args.json").is_file() && !out.exists());
     let resumed = run(&out);
     assert!(resumed.status.success(), "the same arguments still resume");
@@ -126,19 +127,29 @@ fn runs_past_a_row_group_resume_and_merge_to_the_same_bytes() {
 
 /// The first chunk of a run of `out` killed after its second chunk (with `env` set).
 fn killed_after_two(out: &Path, env: &[(&str, &str)]) -> std::path::PathBuf {
-    let mut c = command(out, "9");
+    killed_after_two_of_seed(out, "9", env)
+}
+
+/// [`killed_after_two`] of a run of seed `seed`.
+fn killed_after_two_of_seed(out: &Path, seed: &str, env: &[(&str, &str)]) -> std::path::PathBuf {
+    let mut c = command(out, seed);
     c.env("RAILIMPACT_TEST_ABORT_AFTER_CHUNKS", "2");
     for (k, v) in env {
         c.env(k, v);
     }
     assert!(!c.output().unwrap().status.success(), "the hook aborts the run");
     let name = out.file_name().unwrap().to_string_lossy().into_owned();
-    out.with_file_name(format!(".{name}.partial")).join(format!("chunk-{:020}.parquet", 0))
+    out.with_file_name(format!(".{name}.railimpact-partial")).join(format!("chunk-{:020}.parquet", 0))
 }
 
 /// A resume of `out` is refused with exit code 2, naming `needles`, and writes nothing.
 fn refused(case: &str, out: &Path, needles: &[&str]) {
-    let r = run(out);
+    refused_with_seed(case, out, "9", needles)
+}
+
+/// [`refused`] for a resume with seed `seed`.
+fn refused_with_seed(case: &str, out: &Path, seed: &str, needles: &[&str]) {
+    let r = command(out, seed).output().expect("run railimpact");
     common::assert_refused(case, &r, needles, &["panicked"]);
     assert!(!out.exists(), "{case}: nothing under --out");
 }
@@ -157,7 +168,7 @@ fn a_chunk_altered_truncated_or_from_another_build_is_refused_with_nothing_writt
     let Column::F64(v) = &mut t.columns[c] else { panic!("an f64 column") };
     v[17] *= 3.0;
     std::fs::write(&chunk, to_parquet(&t).unwrap()).unwrap();
-    refused("one value changed", &out, &[&chunk_name, "bytes", "altered", "remove", ".tampered.partial"]);
+    refused("one value changed", &out, &[&chunk_name, "bytes", "altered", "remove", ".tampered.railimpact-partial"]);
     // The same chunk cut short.
     let out = tmp.path().join("truncated");
     let chunk = killed_after_two(&out, &[]);
@@ -167,7 +178,11 @@ fn a_chunk_altered_truncated_or_from_another_build_is_refused_with_nothing_writt
     // A partial run left by another build (simulated by the test hook).
     let out = tmp.path().join("other_build");
     let chunk = killed_after_two(&out, &[("RAILIMPACT_TEST_BUILD_ID", "0123456789abcdef")]);
-    refused("another build's partial run", &out, &["other_build.partial", "engine build", "remove the folder"]);
+    refused(
+        "another build's partial run",
+        &out,
+        &["other_build.railimpact-partial", "engine build", "remove the folder"],
+    );
     // A chunk of another build put into this build's partial run: args.json says this build.
     let this_build = {
         let reference = tmp.path().join("reference");
@@ -185,4 +200,60 @@ fn a_chunk_altered_truncated_or_from_another_build_is_refused_with_nothing_writt
     std::fs::remove_dir_all(chunk.parent().unwrap()).unwrap();
     assert!(run(&out).status.success());
     same_files(&tmp.path().join("reference"), &out, "started afresh");
+}
+
+/// A checkpoint knows its seed (issue 27): chunks of a seed-6 run copied into a stopped seed-5
+/// run, a seed-6 partial run whose `args.json` is edited to seed 5, and a seed-6 chunk whose
+/// record is edited to seed 5 with its digest made again are all refused, naming the field, with
+/// nothing written; the seed-5 run then resumes to the bytes of an uninterrupted one.
+#[test]
+fn a_chunk_of_another_seed_is_refused_however_its_records_read() {
+    let tmp = tempfile::tempdir().unwrap();
+    let chunk_name = format!("chunk-{:020}.parquet", 0);
+    let six = killed_after_two_of_seed(&tmp.path().join("six"), "6", &[]);
+    let copy_chunks = |to: &Path| {
+        for ext in ["parquet", "json"] {
+            let name = format!("chunk-{:020}.{ext}", 0);
+            std::fs::copy(six.with_file_name(&name), to.with_file_name(&name)).unwrap();
+        }
+    };
+    // Seed-6 chunks copied over a stopped seed-5 run's.
+    let out = tmp.path().join("five");
+    let five = killed_after_two_of_seed(&out, "5", &[]);
+    copy_chunks(&five);
+    refused_with_seed("a seed-6 chunk in a seed-5 run", &out, "5", &[&chunk_name, "seed is 6", "this run's is 5"]);
+    // A seed-6 partial run whose args.json says seed 5.
+    let out = tmp.path().join("edited_args");
+    let chunk = killed_after_two_of_seed(&out, "6", &[]);
+    let args = chunk.with_file_name("args.json");
+    let text = std::fs::read_to_string(&args).unwrap();
+    std::fs::write(&args, text.replace("\"seed\": 6", "\"seed\": 5")).unwrap();
+    refused_with_seed("args.json edited to seed 5", &out, "5", &[&chunk_name, "seed is 6"]);
+    // ... and its chunk records edited to seed 5, their digests made again: the inputs give it away.
+    for entry in std::fs::read_dir(chunk.parent().unwrap()).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        if !(name.starts_with("chunk-") && name.ends_with(".json")) {
+            continue;
+        }
+        let mut record: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        record["seed"] = 5.into();
+        record["record_digest"] = "".into();
+        let body = serde_json::to_string(&record).unwrap();
+        record["record_digest"] = railimpact::digest::digest(body.as_bytes()).into();
+        std::fs::write(&path, serde_json::to_string_pretty(&record).unwrap()).unwrap();
+    }
+    refused_with_seed("records edited to seed 5", &out, "5", &[&chunk_name, "seed 5 draws", "not this seed's"]);
+    // A record edited without its digest is named as altered.
+    let record = chunk.with_file_name(format!("chunk-{:020}.json", 0));
+    let text = std::fs::read_to_string(&record).unwrap();
+    std::fs::write(&record, text.replace("\"rows\": 4096", "\"rows\": 4095")).unwrap();
+    refused_with_seed("record edited", &out, "5", &[&chunk_name, "record_digest", "altered"]);
+    // The seed-5 run, its own chunks back, resumes to the bytes of an uninterrupted run.
+    let out = tmp.path().join("five_again");
+    let _ = killed_after_two_of_seed(&out, "5", &[]);
+    assert!(command(&out, "5").output().unwrap().status.success());
+    let reference = tmp.path().join("five_reference");
+    assert!(command(&reference, "5").output().unwrap().status.success());
+    same_files(&reference, &out, "seed 5 resumed");
 }

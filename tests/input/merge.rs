@@ -180,3 +180,40 @@ fn a_shard_from_another_build_is_refused_with_nothing_written() {
     );
     assert!(!out.exists(), "nothing written");
 }
+
+/// A shard of another seed whose `run.json` claims the right one (issue 27): merge draws a few
+/// of its cases' inputs again from the claimed seed and refuses it, naming the shard and the
+/// case, with nothing written.
+#[test]
+fn a_shard_of_another_seed_claiming_the_right_one_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let a = shard(d, 1, 2, "40", &[]);
+    let other = d.join("seed5");
+    std::fs::create_dir_all(&other).unwrap();
+    let out = other.join("s2");
+    let o = out.to_str().unwrap();
+    let r = railimpact(&[
+        "run",
+        STUDY,
+        "--samples",
+        "40",
+        "--seed",
+        "5",
+        "--shard",
+        "2/2",
+        "--quiet",
+        "--out",
+        o,
+        "--set",
+        "solver.step_s=1e-4",
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let run_json = out.join("run.json");
+    let text = std::fs::read_to_string(&run_json).unwrap();
+    std::fs::write(&run_json, text.replace("\"seed\": 5", "\"seed\": 4")).unwrap();
+    let merged = d.join("merged");
+    let r = merge(&[&a, o], &merged);
+    common::assert_refused("a seed-5 shard claiming seed 4", &r, &["seed5/s2", "seed 4 draws", "not this seed's"], &[]);
+    assert!(!merged.exists());
+}

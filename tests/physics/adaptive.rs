@@ -282,7 +282,11 @@ fn adaptive_monte_carlo_is_bit_identical_across_threads_and_shards() {
     let shards: Vec<std::path::PathBuf> = (1..=3)
         .map(|k| {
             let d = dir.path().join(format!("shard{k}"));
-            mc::write_run(&d, &mc::run(&study, &opts(2, Some((k, 3))), &|_| {}).expect("shard")).unwrap();
+            mc::write_run(
+                railimpact::io::OutputDir::begin(&d).unwrap(),
+                &mc::run(&study, &opts(2, Some((k, 3))), &|_| {}).expect("shard"),
+            )
+            .unwrap();
             d
         })
         .collect();

@@ -264,7 +264,11 @@ fn shards_of_a_securement_run_merge_to_the_unsharded_files() {
     let mut dirs = Vec::new();
     for k in 1..=3 {
         let d = dir.path().join(format!("shard{k}"));
-        mc::write_run(&d, &mc::run(&s, &opts(Some((k, 3))), &|_| {}).unwrap()).unwrap();
+        mc::write_run(
+            railimpact::io::OutputDir::begin(&d).unwrap(),
+            &mc::run(&s, &opts(Some((k, 3))), &|_| {}).unwrap(),
+        )
+        .unwrap();
         dirs.push(d);
     }
     let refs: Vec<&Path> = dirs.iter().map(|d| d.as_path()).collect();

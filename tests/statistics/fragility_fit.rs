@@ -38,7 +38,7 @@ fn run_writes_fitted_fragilities_and_names_what_it_left_out() {
     let extra = vec![("slip_lading_1_m".to_string(), 0.15), ("slip_lading_1_m".to_string(), 5.0)];
     let run = mc::run(&study, &options(600, extra), &|_| {}).unwrap();
     let dir = tempfile::tempdir().unwrap();
-    mc::write_run(dir.path(), &run).unwrap();
+    mc::write_run(railimpact::io::OutputDir::begin(dir.path()).unwrap(), &run).unwrap();
     let t = read_parquet(&dir.path().join("fragility_fit.parquet")).unwrap();
     assert_eq!(
         t.names,
@@ -92,7 +92,7 @@ fn a_fit_on_two_exceedances_is_left_out_with_the_rule_as_reason() {
     // exactly two exceedances in a second run of the same cases.
     let first = mc::run(&study, &options(300, vec![]), &|_| {}).unwrap();
     let dir = tempfile::tempdir().unwrap();
-    mc::write_run(&dir.path().join("first"), &first).unwrap();
+    mc::write_run(railimpact::io::OutputDir::begin(&dir.path().join("first")).unwrap(), &first).unwrap();
     let cases = read_parquet(&dir.path().join("first/cases.parquet")).unwrap();
     let Some(Column::Str(status)) = cases.column("status") else { panic!("status") };
     assert!(status.iter().all(|s| s == "ok"), "every case settles");
@@ -109,7 +109,7 @@ fn a_fit_on_two_exceedances_is_left_out_with_the_rule_as_reason() {
         "{}",
         left.reason
     );
-    mc::write_run(&dir.path().join("second"), &run).unwrap();
+    mc::write_run(railimpact::io::OutputDir::begin(&dir.path().join("second")).unwrap(), &run).unwrap();
     let summary = std::fs::read_to_string(dir.path().join("second/summary.md")).unwrap();
     assert!(summary.contains("at least 5 exceedances") && summary.contains("only 2 of 300 cases exceed"), "{summary}");
     // Every fit reported has its θ interval inside the simulated speeds.

@@ -177,7 +177,7 @@ fn outputs_are_bit_identical_across_threads_batch_sizes_and_shards() {
         .map(|k| {
             let r = run(&study, &McOptions { shard: Some((k, 3)), ..base_opts.clone() });
             let d = dir.path().join(format!("shard{k}"));
-            mc::write_run(&d, &r).unwrap();
+            mc::write_run(railimpact::io::OutputDir::begin(&d).unwrap(), &r).unwrap();
             d
         })
         .collect();
@@ -186,9 +186,9 @@ fn outputs_are_bit_identical_across_threads_batch_sizes_and_shards() {
     let merged = mc::merge(&order.iter().map(|p| p.as_path()).collect::<Vec<_>>()).unwrap();
     assert!(parquet_bytes(&merged) == reference, "merged shards differ from one run");
     let out = dir.path().join("merged");
-    mc::write_run(&out, &merged).unwrap();
+    mc::write_run(railimpact::io::OutputDir::begin(&out).unwrap(), &merged).unwrap();
     let single = dir.path().join("single");
-    mc::write_run(&single, &one).unwrap();
+    mc::write_run(railimpact::io::OutputDir::begin(&single).unwrap(), &one).unwrap();
     for f in ["cases.parquet", "exceedance.parquet", "fragility.parquet", "fragility_fit.parquet"] {
         assert_eq!(std::fs::read(out.join(f)).unwrap(), std::fs::read(single.join(f)).unwrap(), "{f}");
     }
@@ -202,7 +202,7 @@ fn outputs_read_back_with_the_documented_schema() {
     let study = small_study();
     let dir = tempfile::tempdir().unwrap();
     let r = run(&study, &options(20, 5));
-    mc::write_run(dir.path(), &r).unwrap();
+    mc::write_run(railimpact::io::OutputDir::begin(dir.path()).unwrap(), &r).unwrap();
     let cases = read_parquet(&dir.path().join("cases.parquet")).unwrap();
     assert_eq!(cases.rows(), 20);
     assert!(matches!(cases.column("case_id"), Some(Column::U64(v)) if v == &(0..20).collect::<Vec<u64>>()));

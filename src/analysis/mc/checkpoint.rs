@@ -1,6 +1,7 @@
 //! Runs that survive being killed: a Monte Carlo run writes each finished chunk of cases into a
-//! checkpoint folder beside its output folder (`.<out>.partial/`), and a run started again with
-//! the same arguments reads the chunks it finds instead of computing them again.
+//! checkpoint folder beside its output folder (`.<out>.railimpact-partial/`, marked as the tool's
+//! like an output folder, [`crate::io::output_dir`]), and a run started again with the same
+//! arguments reads the chunks it finds instead of computing them again.
 //!
 //! - `args.json` holds what decides the cases (the study's model digest, seed, samples, shard,
 //!   sampling, level, thresholds, target CoV); a run with other arguments is refused, naming what
@@ -10,12 +11,16 @@
 //! - A chunk is `chunk-<first case id>.parquet`, written atomically (a temporary name, then a
 //!   rename), so a file under that name is always complete; a chunk cut short by a kill is
 //!   simply absent and is computed again. Beside it, `chunk-<first case id>.json` (written after
-//!   the chunk) records the digest of the chunk's bytes, its case count, the build and the study
-//!   that computed it. A chunk without its record was cut short between the two writes and is
-//!   computed again; a chunk whose bytes, build or study differ from its record or from this run
-//!   (a flipped bit, an edited value, a truncated file, a chunk copied from another run) is
-//!   refused, naming the file and what differs: the run stops with nothing written, and
-//!   removing the folder starts it afresh.
+//!   the chunk) records everything that makes the chunk's bytes: the build, the study digest,
+//!   the seed, the sample count, the sampling, the shard and the case range, the digest of the
+//!   chunk's bytes, and a digest over the record itself. A chunk without its record was cut short
+//!   between the two writes and is computed again; a chunk whose bytes or record differ from
+//!   each other or from this run (a flipped bit, an edited value, a truncated file, a chunk of
+//!   another seed copied in, an `args.json` edited to another seed) is refused, naming the file
+//!   and the field: the run stops with nothing written, and removing the folder starts it
+//!   afresh. Last, the inputs of three of the chunk's cases are drawn again from this run's seed
+//!   and design and compared ([`super::provenance`]), so a chunk of another seed is refused
+//!   however its record reads.
 //! - The chunks hold exactly the rows the uninterrupted run computes, and the final files are
 //!   made from them in the same way, so they are byte-identical to those of a run never
 //!   interrupted.
@@ -25,6 +30,7 @@ use crate::error::{Error, InputError, Result};
 use crate::io::output::write_atomic_uncounted;
 use crate::io::table::{read_parquet, to_parquet};
 use crate::io::Table;
+use crate::sampling::design::Design;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -66,7 +72,7 @@ impl RunArgs {
     }
 }
 
-/// What `chunk-<first case id>.json` records of its chunk.
+/// What `chunk-<first case id>.json` records of its chunk: everything that makes its bytes.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 struct ChunkRecord {
     first_id: u64,
@@ -75,6 +81,42 @@ struct ChunkRecord {
     bytes_digest: String,
     build_id: String,
     model_digest: String,
+    seed: u64,
+    samples: usize,
+    sampling: String,
+    shard: Option<(usize, usize)>,
+    /// [`crate::digest::digest`] of the record's other fields ([`ChunkRecord::body_digest`]).
+    record_digest: String,
+}
+
+impl ChunkRecord {
+    /// The digest of every field but `record_digest`.
+    fn body_digest(&self) -> String {
+        let body = ChunkRecord { record_digest: String::new(), ..self.clone() };
+        crate::digest::digest(serde_json::to_string(&body).expect("record serialises").as_bytes())
+    }
+
+    /// The first field in which the record differs from run `args`'s chunk at `first_id` of
+    /// `rows` cases, with the two values.
+    fn differs(&self, args: &RunArgs, first_id: u64, rows: u64) -> Option<(&'static str, String, String)> {
+        let show = |v: &dyn std::fmt::Debug| format!("{v:?}").trim_matches('"').to_string();
+        let pair = |a: &dyn std::fmt::Debug, b: &dyn std::fmt::Debug| (show(a), show(b));
+        let fields: [(&'static str, bool, (String, String)); 8] = [
+            ("record_digest", self.record_digest == self.body_digest(), pair(&self.record_digest, &self.body_digest())),
+            ("build_id", self.build_id == args.build_id, pair(&self.build_id, &args.build_id)),
+            ("model_digest", self.model_digest == args.model_digest, pair(&self.model_digest, &args.model_digest)),
+            ("seed", self.seed == args.seed, pair(&self.seed, &args.seed)),
+            ("samples", self.samples == args.samples, pair(&self.samples, &args.samples)),
+            ("sampling", self.sampling == args.sampling, pair(&self.sampling, &args.sampling)),
+            ("shard", self.shard == args.shard, pair(&self.shard, &args.shard)),
+            (
+                "case range",
+                (self.first_id, self.rows) == (first_id, rows),
+                pair(&(self.first_id..self.first_id + self.rows), &(first_id..first_id + rows)),
+            ),
+        ];
+        fields.into_iter().find(|(_, same, _)| !same).map(|(name, _, (a, b))| (name, a, b))
+    }
 }
 
 /// For `find_map` over `(what, same)` checks: the name of a check that failed.
@@ -92,26 +134,25 @@ pub struct Checkpoint {
     written: std::cell::Cell<usize>,
 }
 
-/// The checkpoint folder of output folder `out`: `.<name>.partial` beside it (`out` resolved
-/// first, so that `--out .` has a name and a parent).
-pub fn folder_for(out: &Path) -> PathBuf {
-    let out = std::fs::canonicalize(out).unwrap_or_else(|_| match (out.parent(), out.file_name()) {
-        (Some(p), Some(n)) => {
-            let p = if p.as_os_str().is_empty() { Path::new(".") } else { p };
-            std::fs::canonicalize(p).map(|p| p.join(n)).unwrap_or_else(|_| out.to_path_buf())
-        }
-        _ => out.to_path_buf(),
-    });
-    let name = out.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "run".into());
-    out.with_file_name(format!(".{name}.partial"))
+/// The checkpoint folder of output folder `out`: `.<name>.railimpact-partial` beside it (`out`
+/// resolved first, so that `--out .` has a name and a parent).
+pub fn folder_for(out: &Path) -> Result<PathBuf> {
+    crate::io::output_dir::beside_output(out, "partial")
 }
 
 impl Checkpoint {
     /// Opens (or starts) the checkpoint in `dir` for a run with `args`; refuses one left by a run
-    /// with other arguments.
+    /// with other arguments, and a folder of that name the tool did not make.
     pub fn open(dir: &Path, args: &RunArgs) -> Result<Checkpoint> {
         let io = |source| Error::Io { path: dir.to_path_buf(), source };
         let file = dir.join("args.json");
+        let marked = dir.join(crate::io::output_dir::MARKER).is_file();
+        if dir.exists() && !marked {
+            return Err(Error::OutputPath {
+                path: dir.to_path_buf(),
+                problem: crate::error::OutputProblem::InTheWay { path: dir.to_path_buf() },
+            });
+        }
         if file.exists() {
             let text = crate::limits::read_text(&file, crate::limits::TEXT_FILE_MAX_BYTES)
                 .map_err(|problem| InputError::File { file: file.display().to_string(), problem })?;
@@ -130,6 +171,7 @@ impl Checkpoint {
             }
         } else {
             std::fs::create_dir_all(dir).map_err(io)?;
+            crate::io::output_dir::mark_new(dir).map_err(io)?;
             let json = serde_json::to_string_pretty(args).expect("arguments serialise");
             write_atomic_uncounted(&file, json.as_bytes())?;
         }
@@ -148,8 +190,9 @@ impl Checkpoint {
 
     /// The chunk starting at case `first_id`, if a previous run finished it (its file and its
     /// record both there), after checking it against its record and this run: `rows` cases, the
-    /// bytes its record's digest was taken of, computed by this build for this study.
-    pub fn load(&self, first_id: u64, rows: u64) -> Result<Option<Table>> {
+    /// bytes its record's digest was taken of, computed by this build for this study, seed and
+    /// shard, and holding the inputs `design` draws for three of its cases.
+    pub fn load(&self, first_id: u64, rows: u64, design: &Design) -> Result<Option<Table>> {
         let (p, r) = (self.chunk_path(first_id), self.record_path(first_id));
         if !p.is_file() || !r.is_file() {
             return Ok(None);
@@ -168,25 +211,18 @@ impl Checkpoint {
             .map_err(|problem| InputError::File { file: r.display().to_string(), problem })?;
         let record: ChunkRecord = serde_json::from_str(&text)
             .map_err(|e| refuse(format!("its record {} is unreadable ({e})", r.display())))?;
-        if record.build_id != self.args.build_id {
-            return Err(refuse(format!(
-                "it was computed by engine build {}, this is build {}",
-                record.build_id, self.args.build_id
-            )));
-        }
-        if record.model_digest != self.args.model_digest {
-            return Err(refuse(format!(
-                "it was computed for study digest {}, this run's is {}",
-                record.model_digest, self.args.model_digest
-            )));
-        }
-        if (record.first_id, record.rows) != (first_id, rows) {
-            return Err(refuse(format!(
-                "its record gives cases {}..{}, this run needs {first_id}..{}",
-                record.first_id,
-                record.first_id + record.rows,
-                first_id + rows
-            )));
+        if let Some((field, theirs, ours)) = record.differs(&self.args, first_id, rows) {
+            let what = match field {
+                "record_digest" => {
+                    format!("its record {} was altered (record_digest {theirs}, its fields give {ours})", r.display())
+                }
+                "build_id" => format!("it was computed by engine build {theirs}, this is build {ours} (build_id)"),
+                "model_digest" => {
+                    format!("it was computed for study digest {theirs}, this run's is {ours} (model_digest)")
+                }
+                _ => format!("its record's {field} is {theirs}, this run's is {ours}"),
+            };
+            return Err(refuse(what));
         }
         let digest = crate::digest::digest_file(&p).map_err(|source| Error::Io { path: p.clone(), source })?;
         if digest != record.bytes_digest {
@@ -199,6 +235,7 @@ impl Checkpoint {
         if table.rows() as u64 != rows {
             return Err(refuse(format!("it holds {} cases, {rows} expected", table.rows())));
         }
+        super::provenance::check_inputs(&table, design).map_err(refuse)?;
         Ok(Some(table))
     }
 
@@ -208,13 +245,19 @@ impl Checkpoint {
         let path = self.chunk_path(first_id);
         let bytes = to_parquet(chunk).map_err(|source| Error::Parquet { path: path.clone(), source })?;
         write_atomic_uncounted(&path, &bytes)?;
-        let record = ChunkRecord {
+        let mut record = ChunkRecord {
             first_id,
             rows: chunk.rows() as u64,
             bytes_digest: crate::digest::digest(&bytes),
             build_id: self.args.build_id.clone(),
             model_digest: self.args.model_digest.clone(),
+            seed: self.args.seed,
+            samples: self.args.samples,
+            sampling: self.args.sampling.clone(),
+            shard: self.args.shard,
+            record_digest: String::new(),
         };
+        record.record_digest = record.body_digest();
         let json = serde_json::to_string_pretty(&record).expect("record serialises");
         write_atomic_uncounted(&self.record_path(first_id), json.as_bytes())?;
         self.written.set(self.written.get() + 1);
@@ -227,10 +270,8 @@ impl Checkpoint {
     }
 }
 
-/// Removes checkpoint folder `dir` once the run's outputs are in place (nothing if absent).
+/// Removes checkpoint folder `dir` once the run's outputs are in place (nothing if absent; a
+/// folder of that name without the tool's marker is refused, not removed).
 pub fn remove(dir: &Path) -> Result<()> {
-    match std::fs::remove_dir_all(dir) {
-        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(Error::Io { path: dir.to_path_buf(), source: e }),
-        _ => Ok(()),
-    }
+    crate::io::output_dir::remove_marked(dir, dir)
 }

@@ -102,7 +102,7 @@ pub fn run(study: &Study, opts: &McOptions, progress: &(dyn Fn(usize) + Sync)) -
         // Chunks start at multiples of the chunk size, whichever shard this is.
         let stop = ((next / chunk_cases + 1) * chunk_cases).min(end);
         let stored = match &checkpoint {
-            Some(c) => c.load(next, stop - next)?,
+            Some(c) => c.load(next, stop - next, &design)?,
             None => None,
         };
         let chunk = match stored {
@@ -165,6 +165,7 @@ pub fn run(study: &Study, opts: &McOptions, progress: &(dyn Fn(usize) + Sync)) -
             .into_iter()
             .map(|v| (v.lading, v.accel_g, v.holds))
             .collect(),
+        design: Some(design.spec()),
     };
     McRun::from_cases(facts, cases, extent)
 }

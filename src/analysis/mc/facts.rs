@@ -47,6 +47,10 @@ pub struct RunFacts {
     /// per lading and longitudinal acceleration (g), whether the securement holds.
     #[serde(default)]
     pub static_check: Vec<(String, f64, bool)>,
+    /// The design the cases were drawn from (less seed and size): `merge` draws a few cases'
+    /// inputs again from it and the stated seed, and compares them with the shard's cases.
+    #[serde(default)]
+    pub design: Option<crate::sampling::design::DesignSpec>,
 }
 
 /// A finished run.

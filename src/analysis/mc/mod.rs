@@ -16,7 +16,8 @@
 //! [`plan`] says what it covers (quantities, thresholds, shard ranges); [`facts`] what it is
 //! ([`RunFacts`], [`McRun`]) and the second pass that ends both a run and a [`merge`] of
 //! [`shards`]; [`extent`] and [`tally`] are the two passes over the case table, which
-//! [`case_stream`] streams and [`checkpoint`] keeps; [`fragility`] holds the fitted fragility
+//! [`case_stream`] streams and [`checkpoint`] keeps; [`provenance`] checks that stored cases are
+//! those of the seed and design they claim; [`fragility`] holds the fitted fragility
 //! functions; [`output`] and [`report`] write the files.
 
 pub mod case_stream;
@@ -28,6 +29,7 @@ pub mod facts;
 pub mod fragility;
 pub mod output;
 pub mod plan;
+pub mod provenance;
 pub mod report;
 pub mod shards;
 pub mod tally;

@@ -7,7 +7,6 @@ use super::{fragility, report};
 use crate::error::Result;
 use crate::io::{write_atomic, write_table, Column, Table};
 use crate::stats::{ExceedanceRow, FragilityRow};
-use std::path::Path;
 
 /// `exceedance.parquet`'s table.
 pub fn exceedance_table(rows: &[ExceedanceRow]) -> Table {
@@ -41,10 +40,9 @@ pub fn fragility_table(rows: &[FragilityRow]) -> Table {
     t
 }
 
-/// Writes a run's files into `dir` as a unit ([`crate::io::OutputDir`]); `run.json` records the
-/// digest of the `cases.parquet` bytes it was written with.
-pub fn write_run(dir: &Path, run: &McRun) -> Result<()> {
-    let tx = crate::io::OutputDir::begin(dir)?;
+/// Writes a run's files into the folder `tx` (taken before the work) as a unit; `run.json`
+/// records the digest of the `cases.parquet` bytes it was written with.
+pub fn write_run(tx: crate::io::OutputDir, run: &McRun) -> Result<()> {
     let dir = tx.path();
     let cases_digest = run.cases.write_parquet(&dir.join("cases.parquet"))?;
     write_table(&dir.join("exceedance.parquet"), &exceedance_table(&run.stats.exceedance))?;

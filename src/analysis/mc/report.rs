@@ -276,14 +276,15 @@ pub fn write_summary(dir: &Path, run: &McRun) -> Result<()> {
             if explicit.is_empty() && !shown_limits(run, q, explicit).contains(&r.threshold) {
                 continue;
             }
+            // No case decided at the threshold: no estimate (its interval is all of [0, 1]).
+            let p = if r.n > r.undecided { format!("{:.4e}", r.probability) } else { "no estimate".into() };
             let _ = writeln!(
                 s,
-                "| `{q}` | {:.4} | {} / {} | {} | {:.4e} | [{:.4e}, {:.4e}] | {:.4e} (≤ {:.4e}) |",
+                "| `{q}` | {:.4} | {} / {} | {} | {p} | [{:.4e}, {:.4e}] | {:.4e} (≤ {:.4e}) |",
                 r.threshold,
                 r.exceed_count,
                 r.n - r.undecided,
                 r.undecided,
-                r.probability,
                 r.ci_low,
                 r.ci_high,
                 r.probability_conservative,

@@ -15,7 +15,7 @@ use std::path::Path;
 
 /// The first fact in which shard `f` differs from shard `first` of the same run, if any.
 fn differs(f: &RunFacts, first: &RunFacts) -> Option<&'static str> {
-    let checks: [(&'static str, bool); 12] = [
+    let checks: [(&'static str, bool); 13] = [
         ("engine build (rerun the shard with the same build as the others)", f.build_id == first.build_id),
         (
             "model digest (the resolved study: parameters, distributions, --set values, curve file, solver settings)",
@@ -31,6 +31,7 @@ fn differs(f: &RunFacts, first: &RunFacts) -> Option<&'static str> {
         ("step size", f.step_s == first.step_s),
         ("friction switching speed", f.friction_switching_speed_m_s == first.friction_switching_speed_m_s),
         ("shard count", f.shard.map(|s| s.1) == first.shard.map(|s| s.1)),
+        ("design", f.design == first.design),
     ];
     checks.into_iter().find_map(checkpoint::first_difference)
 }
@@ -59,6 +60,8 @@ fn shard_cases(d: &Path, f: &RunFacts, template: &Table, extent: &mut Extent) ->
     if groups.template().names != template.names {
         return Err(bad("cases.parquet has other columns than the first shard's".into()));
     }
+    let spec = f.design.as_ref().ok_or_else(|| bad("run.json holds no design (written by an older build)".into()))?;
+    let design = spec.design(f.seed, f.samples).map_err(|e| bad(format!("run.json's design: {e}")))?;
     let mut want = first;
     let wrong = |rows: u64| bad(format!("cases.parquet does not hold case ids {first}..{end} once each ({rows} rows)"));
     groups.for_each(|t| {
@@ -67,6 +70,8 @@ fn shard_cases(d: &Path, f: &RunFacts, template: &Table, extent: &mut Extent) ->
             return Err(wrong(groups.rows()));
         }
         want += ids.len() as u64;
+        super::provenance::check_inputs(&t, &design)
+            .map_err(|what| bad(format!("cases.parquet does not hold the cases run.json claims: {what}")))?;
         extent.add(&t);
         Ok(())
     })?;

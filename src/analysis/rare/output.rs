@@ -5,7 +5,6 @@ use super::facts::{RareFacts, RareRun};
 use super::report::write_report;
 use crate::error::Result;
 use crate::io::{write_atomic, write_table, Column, Table};
-use std::path::Path;
 
 /// `levels.parquet`'s table.
 pub fn levels_table(f: &RareFacts) -> Table {
@@ -37,11 +36,13 @@ pub fn tail_table(run: &RareRun) -> Table {
     t
 }
 
-/// Writes the run's files into `dir` (each atomically).
-pub fn write_rare(dir: &Path, run: &RareRun, command: &str) -> Result<()> {
+/// Writes the run's files into the folder `tx` (taken before the work), as a unit.
+pub fn write_rare(tx: crate::io::OutputDir, run: &RareRun, command: &str) -> Result<()> {
+    let dir = tx.path();
     write_table(&dir.join("levels.parquet"), &levels_table(&run.facts))?;
     write_table(&dir.join("tail.parquet"), &tail_table(run))?;
     let json = serde_json::to_string_pretty(&run.facts).expect("facts serialise");
     write_atomic(&dir.join("rare.json"), json.as_bytes())?;
-    write_report(dir, run, command)
+    write_report(dir, run, command)?;
+    tx.commit()
 }

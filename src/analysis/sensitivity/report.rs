@@ -1,20 +1,36 @@
 //! The sensitivity run's files: `sobol.parquet`, `regression.parquet`, `sobol.svg` and
 //! `report.md` with a plain-language reading of each quantity's indices. In: a finished
-//! [`SensRun`]; out: one output folder, written atomically.
+//! [`SensRun`]; out: one output folder, written atomically. A quantity the usable runs give no
+//! estimate of has a row of NaN per parameter in both tables and "No estimate" with the reason in
+//! the report; an interval the bootstrap cannot bound is NaN and "no estimate".
 
-use super::run::{QuantityIndices, SensRun};
+use super::run::{Estimate, QuantityIndices, SensRun};
 use crate::error::Result;
 use crate::io::plot::{write_bars, BarPanel};
 use crate::io::{write_atomic, write_table, Column, Table};
 use crate::stats::sobol::SobolIndex;
 use std::fmt::Write;
-use std::path::Path;
 
-/// `sobol.parquet`'s table: one row per quantity and parameter, varying quantities only.
+/// Whether the quantity is one the usable runs give no estimate of.
+fn no_estimate(qi: &QuantityIndices) -> bool {
+    matches!(qi.estimate, Estimate::NoEstimate { .. })
+}
+
+/// `sobol.parquet`'s table: one row per quantity and parameter with indices (not for a quantity
+/// that does not vary, nor an input without effect on it), and a row of NaN per parameter of a
+/// quantity with no estimate.
 pub fn sobol_table(run: &SensRun) -> Table {
     let mut cols: [Vec<f64>; 6] = Default::default();
     let (mut q, mut p) = (Vec::new(), Vec::new());
     for qi in &run.quantities {
+        if no_estimate(qi) {
+            for (name, _) in &run.parameters {
+                q.push(qi.quantity.clone());
+                p.push(name.clone());
+                cols.iter_mut().for_each(|c| c.push(f64::NAN));
+            }
+            continue;
+        }
         let Some(s) = &qi.sobol else { continue };
         for (i, ((name, _), ix)) in run.parameters.iter().zip(s).enumerate() {
             if !qi.has_indices(i) {
@@ -36,10 +52,21 @@ pub fn sobol_table(run: &SensRun) -> Table {
     t
 }
 
-/// `regression.parquet`'s table: `quantity, parameter, src, srrc, r2, r2_rank`.
+/// `regression.parquet`'s table: `quantity, parameter, src, srrc, r2, r2_rank`, with the rows of
+/// [`sobol_table`] (NaN for a quantity with no estimate).
 pub fn regression_table(run: &SensRun) -> Table {
     let (mut q, mut p, mut src, mut srrc, mut r2, mut r2r) = (vec![], vec![], vec![], vec![], vec![], vec![]);
     for qi in &run.quantities {
+        if no_estimate(qi) {
+            for (name, _) in &run.parameters {
+                q.push(qi.quantity.clone());
+                p.push(name.clone());
+                for c in [&mut src, &mut srrc, &mut r2, &mut r2r] {
+                    c.push(f64::NAN);
+                }
+            }
+            continue;
+        }
         let Some(r) = &qi.regression else { continue };
         for (i, (name, _)) in run.parameters.iter().enumerate() {
             if !qi.has_indices(i) {
@@ -63,9 +90,9 @@ pub fn regression_table(run: &SensRun) -> Table {
     t
 }
 
-/// Writes `sobol.parquet`, `regression.parquet`, `sobol.svg` and `report.md` into `dir`.
-pub fn write_report(dir: &Path, run: &SensRun) -> Result<()> {
-    let tx = crate::io::OutputDir::begin(dir)?;
+/// Writes `sobol.parquet`, `regression.parquet`, `sobol.svg` and `report.md` into the folder `tx`
+/// (taken before the work), as a unit.
+pub fn write_report(tx: crate::io::OutputDir, run: &SensRun) -> Result<()> {
     let dir = tx.path();
     write_table(&dir.join("sobol.parquet"), &sobol_table(run))?;
     write_table(&dir.join("regression.parquet"), &regression_table(run))?;
@@ -103,12 +130,46 @@ pub fn write_report(dir: &Path, run: &SensRun) -> Result<()> {
         let _ = writeln!(s, "| `{}` | {} |", md(n), md(dsc));
     }
     let _ = writeln!(s, "\nInputs independent. Saltelli design with a plain random base of N = {} rows: {} model runs ({} blocks of d + 2 used; {} runs not ok, their blocks left out). First-order indices S1 by the Saltelli (2010) estimator (outputs centred), total indices ST by Jansen's; {} bootstrap resamples of the blocks give the {:.0} % intervals. SRC and SRRC (rank) with their R² from the 2N independent rows.\n", o.samples, run.runs, run.blocks_used, run.failed_runs, o.bootstrap, 100.0 * o.level);
+    if run.failed_runs > 0 {
+        let _ = writeln!(
+            s,
+            "Whether a run ends ok may depend on its inputs (a case still moving at `solver.t_end_s` is a long slide), so the blocks left out need not be a random share of the design: the indices are those of the {} blocks that ran ok. Raising `solver.t_end_s` keeps them all.\n",
+            run.blocks_used
+        );
+    }
+    if run.blocks_used < run.min_blocks {
+        let _ = writeln!(
+            s,
+            "**No estimate of any quantity**: only {} of the {} blocks ran ok, fewer than the {} ({} (d + 1), the floor of N) the indices and their bootstrap need.\n",
+            run.blocks_used,
+            o.samples,
+            run.min_blocks,
+            super::PER_INPUT
+        );
+    }
     let _ = writeln!(s, "## Which inputs drive each output\n");
     for qi in &run.quantities {
         let _ = writeln!(s, "### `{}`\n", qi.quantity);
-        let Some(sob) = &qi.sobol else {
-            let _ = writeln!(s, "This quantity does not vary over the design (zero variance), so it has no indices: no input changes it.\n");
-            continue;
+        let sob = match (&qi.estimate, &qi.sobol) {
+            (Estimate::Indices, Some(sob)) => sob,
+            (Estimate::Constant { value }, _) => {
+                let _ = writeln!(
+                    s,
+                    "This quantity does not vary over the design (every one of the {} runs of the {} usable blocks gave {value}), so it has no indices: no input changes it in these runs.\n",
+                    run.blocks_used * (run.parameters.len() + 2),
+                    run.blocks_used
+                );
+                continue;
+            }
+            (Estimate::NoEstimate { .. }, _) | (Estimate::Indices, None) => {
+                let reason =
+                    if let Estimate::NoEstimate { reason } = &qi.estimate { reason.as_str() } else { "no indices" };
+                let _ = writeln!(
+                    s,
+                    "No estimate: {reason}. Its rows in `sobol.parquet` and `regression.parquet` are NaN.\n"
+                );
+                continue;
+            }
         };
         let _ = writeln!(
             s,
@@ -125,16 +186,14 @@ pub fn write_report(dir: &Path, run: &SensRun) -> Result<()> {
             let (src, srrc) = qi.regression.as_ref().map_or((f64::NAN, f64::NAN), |r| (r.src[i], r.srrc[i]));
             let _ = writeln!(
                 s,
-                "| `{}` | {:.3} | [{:.3}, {:.3}] | {:.3} | [{:.3}, {:.3}] | {:.3} | {:.3} |",
+                "| `{}` | {} | {} | {} | {} | {} | {} |",
                 md(n),
-                x.s1,
-                x.s1_low,
-                x.s1_high,
-                x.st,
-                x.st_low,
-                x.st_high,
-                src,
-                srrc
+                cell(x.s1),
+                interval(x.s1_low, x.s1_high),
+                cell(x.st),
+                interval(x.st_low, x.st_high),
+                cell(src),
+                cell(srrc)
             );
         }
         if !without.is_empty() {
@@ -142,6 +201,12 @@ pub fn write_report(dir: &Path, run: &SensRun) -> Result<()> {
                 s,
                 "\nNo effect: {} (every run with it changed gave exactly the output of its base run), so no indices.",
                 without.join(", ")
+            );
+        }
+        if sob.iter().enumerate().any(|(i, x)| qi.has_indices(i) && !(x.s1_low.is_finite() && x.st_low.is_finite())) {
+            let _ = writeln!(
+                s,
+                "\nAn interval given as no estimate: too many of the bootstrap resamples miss every block in which the quantity moves for the others to bound it (NaN in `sobol.parquet`)."
             );
         }
         let _ = writeln!(s, "\n{}\n", reading(run, qi, sob));
@@ -166,11 +231,30 @@ pub fn write_report(dir: &Path, run: &SensRun) -> Result<()> {
     tx.commit()
 }
 
+/// A number of the indices table, or "no estimate" (NaN).
+fn cell(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.3}")
+    } else {
+        "no estimate".into()
+    }
+}
+
+/// An interval of the indices table, or "no estimate" when the bootstrap does not bound it.
+fn interval(lo: f64, hi: f64) -> String {
+    if lo.is_finite() && hi.is_finite() {
+        format!("[{lo:.3}, {hi:.3}]")
+    } else {
+        "no estimate".into()
+    }
+}
+
 /// A plain-language reading of one quantity's indices.
 fn reading(run: &SensRun, qi: &QuantityIndices, sob: &[SobolIndex]) -> String {
     let mut order: Vec<usize> = (0..sob.len()).filter(|&i| qi.has_indices(i)).collect();
     if order.is_empty() {
-        return "No input has an effect on it.".into();
+        // Not reached: a quantity no single input moves has no estimate (`run::indices_of`).
+        return "No input changed it on its own.".into();
     }
     order.sort_by(|&a, &b| sob[b].st.total_cmp(&sob[a].st));
     let name = |i: usize| crate::text::markdown(&run.parameters[i].0);
