@@ -344,7 +344,8 @@ fn paper_writes_the_files_of_results_paper_whatever_the_thread_count() {
         let mut written: Vec<_> = std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name()).collect();
         written.sort();
         assert_eq!(written, names, "paper --threads {threads} writes the files of results/paper");
-        for n in &names {
+        // The marker records the command line and build that wrote the folder: not compared.
+        for n in names.iter().filter(|n| n.to_str() != Some(railimpact::io::output_dir::MARKER)) {
             let same = std::fs::read(out.join(n)).unwrap() == std::fs::read(committed.join(n)).unwrap();
             assert!(same, "paper --threads {threads}: {n:?} differs from results/paper");
         }
