@@ -93,6 +93,35 @@ impl BranchResidual {
     }
 }
 
+/// How far the fitted unloading branch may lie above the loading branch, as a share of the loop's
+/// peak force, before [`GearFit::crossing`] counts it as creating energy: room for the fit's
+/// rounding where the branches meet (at zero travel), far below any loop that gives energy back.
+pub const CROSSING_TOLERANCE: f64 = 1e-3;
+
+/// Points per loop at which [`GearFit::crossing`] evaluates the branches, evenly over the travel
+/// where they are polynomials (and a quarter as many where they are straight, beyond it).
+const CROSSING_SAMPLES: usize = 1024;
+
+/// Speeds between two neighbouring tested loops at which [`GearFit::crossing`] checks the surface.
+const CROSSING_SPEEDS_BETWEEN: usize = 3;
+
+/// Where the fitted loops create energy (see [`GearFit::crossing`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Crossing {
+    /// The tested loops the law is made from: `(i, i)` at loop `i`, `(i, i + 1)` between them.
+    pub loops: (usize, usize),
+    /// The loop speed of the law (m/s).
+    pub speed_m_s: f64,
+    /// The travel of one gear (m) and the two branches' forces there (N).
+    pub travel_m: f64,
+    pub unload_n: f64,
+    pub load_n: f64,
+    /// The largest travel checked at this speed (m): the solid travel, or beyond it for the
+    /// slowest loop under the energy law (a slower case's stretched loop reaches the solid travel
+    /// at a larger travel of the tested one).
+    pub checked_to_m: f64,
+}
+
 /// All Bernstein basis polynomials of degree `n` at `t`.
 pub fn bernstein(n: usize, t: f64) -> Vec<f64> {
     (0..=n).map(|j| binomial(n, j) * t.powi(j as i32) * (1.0 - t).powi((n - j) as i32)).collect()
@@ -390,6 +419,70 @@ impl GearFit {
             s.travel_ref_m[k] = self.travel_ref_m[k];
         }
         s
+    }
+
+    /// The first place where the loops, as the step loop evaluates them, would create energy:
+    /// the unloading branch above the loading branch by more than [`CROSSING_TOLERANCE`] of the
+    /// loop's peak force, anywhere on `(0, solid travel]` (`solid_travel_m`, `None`: the largest
+    /// tabulated travel), the branches' continuations past their last rows included (the fitted
+    /// polynomial up to the tested travel `x_ref`, then the straight line of its end slope; past
+    /// the solid travel both branches gain the same solid force). Checked at every tested loop's
+    /// speed, densely in travel and at each of the loop's tabulated rows, then at speeds between
+    /// neighbouring loops. A force scale, the nearest-loop rule and the energy law's stretch of a
+    /// faster case scale travel and force alike and keep the sign of `unload − load` within that
+    /// range; the energy law's stretch of a case slower than the slowest loop (down to 1 % of its
+    /// speed) shrinks its travel by `0.01^a`, so there the slowest loop is checked up to the solid
+    /// travel divided by that factor.
+    pub fn crossing(&self, loops: &GearLoops, solid_travel_m: Option<f64>, options: &LawOptions) -> Option<Crossing> {
+        let ls = &loops.loops;
+        let solid = solid_travel_m.unwrap_or(self.largest_travel_m);
+        let slowest_reach = match (&self.speed_law, options.rule) {
+            (Some(sl), SpeedRule::Energy) => {
+                let a = options.travel_exponent.unwrap_or(sl.travel_exponent);
+                solid / SpeedLaw::stretch(0.0, 1.0, a).0
+            }
+            _ => solid,
+        };
+        let mut speeds: Vec<(usize, usize, f64)> =
+            ls.iter().enumerate().map(|(i, l)| (i, i, l.impact_speed_m_s)).collect();
+        for (i, w) in ls.windows(2).enumerate() {
+            for k in 1..=CROSSING_SPEEDS_BETWEEN {
+                let t = k as f64 / (CROSSING_SPEEDS_BETWEEN + 1) as f64;
+                speeds.push((i, i + 1, w[0].impact_speed_m_s + t * (w[1].impact_speed_m_s - w[0].impact_speed_m_s)));
+            }
+        }
+        for (lo, hi, speed) in speeds {
+            let reach = if lo == 0 && hi == 0 { slowest_reach } else { solid };
+            let law = self.law(speed, Some(reach), 0.0, 1e-3);
+            let tol = CROSSING_TOLERANCE * ls[lo].peak_force_n().max(ls[hi].peak_force_n());
+            let curved = reach.min(self.tested_travel_m(speed));
+            let mut xs: Vec<f64> =
+                (1..=CROSSING_SAMPLES).map(|k| curved * k as f64 / CROSSING_SAMPLES as f64).collect();
+            xs.push(curved * 1e-6);
+            // Beyond the tested travel both branches are straight: their ends decide, the points
+            // between say where the crossing starts.
+            let straight = CROSSING_SAMPLES / 4;
+            xs.extend((1..=straight).map(|k| curved + (reach - curved) * k as f64 / straight as f64));
+            if lo == hi {
+                xs.extend(ls[lo].load.iter().chain(&ls[lo].unload).map(|p| p.0).filter(|&x| x > 0.0 && x <= reach));
+            }
+            xs.sort_by(f64::total_cmp);
+            let found = xs.into_iter().find_map(|x| {
+                let (unload, load) = (gear_force(&law, x, -1.0), gear_force(&law, x, 1.0));
+                (unload > load + tol).then_some((x, unload, load))
+            });
+            if let Some((travel_m, unload_n, load_n)) = found {
+                return Some(Crossing {
+                    loops: (lo, hi),
+                    speed_m_s: speed,
+                    travel_m,
+                    unload_n,
+                    load_n,
+                    checked_to_m: reach,
+                });
+            }
+        }
+        None
     }
 
     /// Compares the fitted law, as the step loop evaluates it, with every tabulated point.

@@ -10,6 +10,9 @@ pub struct GearLoop {
     pub impact_speed_m_s: f64,
     pub load: Branch,
     pub unload: Branch,
+    /// The curve file's line of each point of `load` and of `unload`, in the same order (for
+    /// errors that name rows; empty for loops not read from a file).
+    pub lines: [Vec<usize>; 2],
 }
 
 impl GearLoop {

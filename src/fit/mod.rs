@@ -6,6 +6,6 @@ pub mod gear_fit;
 pub mod loops;
 pub mod speed_law;
 
-pub use gear_fit::{GearFit, LawOptions};
+pub use gear_fit::{Crossing, GearFit, LawOptions};
 pub use loops::{GearLoop, GearLoops};
 pub use speed_law::{SpeedLaw, SpeedRule};

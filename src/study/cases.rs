@@ -66,10 +66,11 @@ impl CaseTable {
             }
         }
         // A case may take at most limits::MAX_STEPS RK4 steps (t_end_s / step_s).
-        let at = |key: &str| {
-            let id = ParamId::Key { row: keys::row(keys::SOLVER, key), index: 0 };
+        let at_in = |section, key: &str| {
+            let id = ParamId::Key { row: keys::row(section, key), index: 0 };
             ids.iter().position(|&x| x == id)
         };
+        let at = |key: &str| at_in(keys::SOLVER, key);
         let (step, t_end) = (at("step_s"), at("t_end_s"));
         if let Some(c) = step.or(t_end) {
             let value = |at: Option<usize>, nominal: f64, i: usize| at.map_or(nominal, |c| columns[c][i]);
@@ -81,6 +82,40 @@ impl CaseTable {
             if let Some((i, reason)) = too_many {
                 let (row, column, value) = (i + 1, names[c].clone(), crate::text::compact(columns[c][i]));
                 return Err(InputError::BadRow { file: file.to_string(), row, column, value, reason });
+            }
+        }
+        // A case's gear may not create energy up to its solid travel: the study's own was checked
+        // (`kernel_setup::gear_fit`); a larger one in the table is checked at the largest.
+        if let Some(c) = at_in(keys::DRAFT_GEAR, "solid_travel_mm") {
+            let gear = &study.draft_gear;
+            let largest = gear.loops.loops.iter().map(|l| l.peak_travel_m()).fold(0.0, f64::max);
+            let checked = gear.solid_travel_m.unwrap_or(largest);
+            let most = (0..rows).max_by(|&i, &j| columns[c][i].total_cmp(&columns[c][j]));
+            if let Some(i) = most {
+                probe.set_param(ids[c], columns[c][i]).expect("checked above");
+                let solid = probe.draft_gear.solid_travel_m.unwrap_or(largest);
+                if solid > checked {
+                    let curves = gear.curves_path.display().to_string();
+                    let fit = GearFit::fit(&gear.loops, &curves)?;
+                    if let Some(crossing) = fit.crossing(&gear.loops, Some(solid), &gear.law) {
+                        // The first case whose solid travel lies beyond the crossing.
+                        let factor = solid / columns[c][i];
+                        let first = (0..rows).find(|&r| columns[c][r] * factor >= crossing.travel_m).unwrap_or(i);
+                        let v = columns[c][first];
+                        let reason = match super::curves::check_energy(
+                            &gear.loops,
+                            &fit,
+                            &curves,
+                            Some(v * factor),
+                            &gear.law,
+                        ) {
+                            Err(e) => e.to_string(),
+                            Ok(()) => format!("{curves}: the gear's loops create energy before the gear is solid"),
+                        };
+                        let (row, column, value) = (first + 1, names[c].clone(), crate::text::compact(v));
+                        return Err(InputError::BadRow { file: file.to_string(), row, column, value, reason });
+                    }
+                }
             }
         }
         Ok(CaseTable { names, ids, columns })

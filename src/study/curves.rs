@@ -10,7 +10,10 @@
 //! by travel and must be non-decreasing in force, with travel >= 0, force >= 0, and at least three
 //! points. A loop may not cross itself: its unloading branch must not lie above its loading branch
 //! (compared at every tabulated travel of each branch within their common travel range, the other
-//! branch interpolated linearly); the error names the rows on either side of the crossing.
+//! branch interpolated linearly); the error names the rows on either side of the crossing. Nor
+//! may a loop create energy as the model evaluates it ([`check_energy`]): the fitted branches and
+//! their continuations past their last rows, up to the largest tabulated travel (the default solid
+//! travel; a study's own solid travel and speed law are checked with the study).
 //! Bounds keep the fit finite: speeds up to 1000 km/h, travels up to 10 000 mm, forces up to
 //! 10^7 kN, at most 100 000 rows, and a loop's largest force must be > 0. A leading UTF-8
 //! byte-order mark is ignored.
@@ -19,6 +22,7 @@ use crate::error::InputError;
 use std::path::Path;
 
 use crate::fit::loops::{GearLoop, GearLoops};
+use crate::fit::{GearFit, LawOptions};
 
 pub const KMH: f64 = 1.0 / 3.6;
 
@@ -46,9 +50,7 @@ pub fn parse_curves(text: &str, file: &str) -> Result<GearLoops, InputError> {
         return Err(table_err(format!("header is `{}`, expected `{}`", header.join(","), COLUMNS.join(","))));
     }
     let mut loops: Vec<GearLoop> = Vec::new();
-    // Per loop: the file lines of its load and unload points (same order as the points), and the
-    // first and last line of its block.
-    let mut lines_of: Vec<[Vec<usize>; 2]> = Vec::new();
+    // Per loop: the first and last line of its block.
     let mut block: Vec<(usize, usize)> = Vec::new();
     // Loop index by the bits of its speed (positive and finite, so equal bits = equal speeds).
     let mut by_speed: std::collections::HashMap<u64, usize> = std::collections::HashMap::new();
@@ -90,8 +92,7 @@ pub fn parse_curves(text: &str, file: &str) -> Result<GearLoops, InputError> {
         let next = loops.len();
         let at = *by_speed.entry(speed.to_bits()).or_insert(next);
         if at == next {
-            loops.push(GearLoop { impact_speed_m_s: speed, load: vec![], unload: vec![] });
-            lines_of.push([vec![], vec![]]);
+            loops.push(GearLoop { impact_speed_m_s: speed, load: vec![], unload: vec![], lines: [vec![], vec![]] });
             block.push((line_no, line_no));
         } else if at != next - 1 {
             let (first, last) = block[at];
@@ -109,23 +110,22 @@ pub fn parse_curves(text: &str, file: &str) -> Result<GearLoops, InputError> {
             _ => return Err(cell_err(1, "must be `load` or `unload`")),
         };
         [&mut lp.load, &mut lp.unload][b].push(point);
-        lines_of[at][b].push(line_no);
+        lp.lines[b].push(line_no);
     }
     if loops.is_empty() {
         return Err(table_err("no data rows".into()));
     }
     // Sort each branch by travel, carrying its line numbers; then the loops by speed.
-    let mut rows: Vec<(GearLoop, [Vec<usize>; 2])> = loops.into_iter().zip(lines_of).collect();
-    for (lp, lines) in &mut rows {
+    for lp in &mut loops {
         for (b, branch) in [&mut lp.load, &mut lp.unload].into_iter().enumerate() {
             let mut order: Vec<usize> = (0..branch.len()).collect();
             order.sort_by(|&i, &j| branch[i].0.total_cmp(&branch[j].0));
             *branch = order.iter().map(|&i| branch[i]).collect();
-            lines[b] = order.iter().map(|&i| lines[b][i]).collect();
+            lp.lines[b] = order.iter().map(|&i| lp.lines[b][i]).collect();
         }
     }
-    rows.sort_by(|a, b| a.0.impact_speed_m_s.total_cmp(&b.0.impact_speed_m_s));
-    for (lp, lines) in &rows {
+    loops.sort_by(|a, b| a.impact_speed_m_s.total_cmp(&b.impact_speed_m_s));
+    for lp in &loops {
         let kmh = lp.impact_speed_m_s / KMH;
         for (b, (name, branch)) in [("load", &lp.load), ("unload", &lp.unload)].into_iter().enumerate() {
             if branch.len() < 3 {
@@ -134,8 +134,9 @@ pub fn parse_curves(text: &str, file: &str) -> Result<GearLoops, InputError> {
                     branch.len()
                 )));
             }
+            let lines = &lp.lines[b];
             for (i, w) in branch.windows(2).enumerate() {
-                let (l0, l1) = (lines[b][i].min(lines[b][i + 1]), lines[b][i].max(lines[b][i + 1]));
+                let (l0, l1) = (lines[i].min(lines[i + 1]), lines[i].max(lines[i + 1]));
                 if w[1].0 == w[0].0 {
                     return Err(table_err(format!(
                         "lines {l0} and {l1}: loop at {kmh} km/h: branch `{name}` has travel {} mm twice",
@@ -155,7 +156,7 @@ pub fn parse_curves(text: &str, file: &str) -> Result<GearLoops, InputError> {
             }
         }
     }
-    for (lp, lines) in &rows {
+    for lp in &loops {
         let kmh = lp.impact_speed_m_s / KMH;
         if lp.peak_force_n() <= 0.0 {
             return Err(table_err(format!("loop at {kmh} km/h: every force is 0")));
@@ -164,30 +165,107 @@ pub fn parse_curves(text: &str, file: &str) -> Result<GearLoops, InputError> {
             return Err(table_err(format!(
                 "{}: loop at {kmh} km/h crosses itself: the unloading branch lies above the loading \
                  branch at {} mm ({} kN > {} kN)",
-                crossing_lines(lp, lines, x),
+                crossing_lines(lp, x),
                 crate::text::compact(x * 1e3),
                 crate::text::compact(unload * 1e-3),
                 crate::text::compact(load * 1e-3)
             )));
         }
     }
-    Ok(GearLoops { loops: rows.into_iter().map(|(lp, _)| lp).collect() })
+    let loops = GearLoops { loops };
+    // The loops as the model evaluates them, continuations included, up to the default solid
+    // travel (the largest tabulated one); a study's own solid travel and speed law are checked
+    // with the study (`kernel_setup::gear_fit`).
+    let fit = GearFit::fit(&loops, file)?;
+    check_energy(&loops, &fit, file, None, &LawOptions::SEED)?;
+    Ok(loops)
+}
+
+/// Refuses loops that create energy as the model evaluates them: [`GearFit::crossing`] with the
+/// solid travel `solid_travel_m` (`None`: the largest tabulated travel) and the law `options`;
+/// the error names the loop (or the two loops a speed between them is made from) and the rows
+/// on either side of the crossing, or the branch's last row when it lies beyond it.
+pub fn check_energy(
+    loops: &GearLoops,
+    fit: &GearFit,
+    file: &str,
+    solid_travel_m: Option<f64>,
+    options: &LawOptions,
+) -> Result<(), InputError> {
+    let Some(c) = fit.crossing(loops, solid_travel_m, options) else {
+        return Ok(());
+    };
+    let ls = &loops.loops;
+    // Five significant digits: the crossing's travel is a sampled one, not a tabulated one.
+    let short = |x: f64| crate::text::compact(format!("{x:.4e}").parse().unwrap_or(x));
+    let mm = |x: f64| short(x * 1e3);
+    let kmh = |v: f64| short(v / KMH);
+    let (lo, hi) = (&ls[c.loops.0], &ls[c.loops.1]);
+    let (rows, which) = if c.loops.0 == c.loops.1 {
+        let beyond = [("loading", &lo.load), ("unloading", &lo.unload)]
+            .iter()
+            .filter(|(_, b)| b.last().is_some_and(|p| c.travel_m > p.0))
+            .map(|(name, b)| format!(", beyond the {name} branch's last row ({} mm)", mm(b[b.len() - 1].0)))
+            .next()
+            .unwrap_or_default();
+        (crossing_lines(lo, c.travel_m), format!("loop at {} km/h{beyond}", kmh(lo.impact_speed_m_s)))
+    } else {
+        let block = |lp: &GearLoop| {
+            let all = lp.lines[0].iter().chain(&lp.lines[1]);
+            let (first, last) = (all.clone().min().copied().unwrap_or(0), all.max().copied().unwrap_or(0));
+            format!("{first}-{last}")
+        };
+        (
+            format!("lines {} and {}", block(lo), block(hi)),
+            format!(
+                "the fitted loop at {} km/h, between the loops at {} and {} km/h",
+                kmh(c.speed_m_s),
+                kmh(lo.impact_speed_m_s),
+                kmh(hi.impact_speed_m_s)
+            ),
+        )
+    };
+    let solid = solid_travel_m.unwrap_or(fit.largest_travel_m);
+    let solid_is = match solid_travel_m {
+        Some(_) => format!("the solid travel draft_gear.solid_travel_mm = {} mm", mm(solid)),
+        None => format!("the default solid travel, the largest tabulated one, {} mm", mm(solid)),
+    };
+    let range = if c.checked_to_m > solid * (1.0 + 1e-12) {
+        format!("travels checked up to {} mm: {solid_is}, at the energy law's slowest stretch", mm(c.checked_to_m))
+    } else {
+        format!("travels checked up to {solid_is}")
+    };
+    Err(InputError::BadTable {
+        file: file.to_string(),
+        reason: format!(
+            "{rows}: {which}: the loop creates energy: as the model evaluates it (the fitted \
+             branches and their continuations), the unloading branch lies above the loading branch at \
+             {} mm ({} kN > {} kN; {range})",
+            mm(c.travel_m),
+            short(c.unload_n * 1e-3),
+            short(c.load_n * 1e-3)
+        ),
+    })
 }
 
 /// The file lines of the tabulated points on either side of travel `x` in both branches
-/// (`lines 12-13 (load), 30-31 (unload)`): the rows between which a loop crosses itself.
-fn crossing_lines(lp: &GearLoop, lines: &[Vec<usize>; 2], x: f64) -> String {
-    let around = |branch: &[(f64, f64)], lines: &[usize]| -> String {
+/// (`lines 12-13 (load), 30-31 (unload)`): the rows between which a loop crosses itself; a travel
+/// beyond a branch's last row (or before its first) names that row.
+fn crossing_lines(lp: &GearLoop, x: f64) -> String {
+    let around = |branch: &[(f64, f64)], lines: &[usize], name: &str| -> String {
         let i = branch.partition_point(|p| p.0 < x);
-        let exact = i < branch.len() && branch[i].0 == x;
-        if exact {
-            format!("{}", lines[i])
+        if i < branch.len() && branch[i].0 == x {
+            format!("{} ({name})", lines[i])
+        } else if i == branch.len() {
+            format!("{} ({name}, its last row)", lines[i - 1])
+        } else if i == 0 {
+            format!("{} ({name}, its first row)", lines[0])
         } else {
-            let (a, b) = (lines[i.saturating_sub(1)], lines[i.min(branch.len() - 1)]);
-            format!("{}-{}", a.min(b), a.max(b))
+            let (a, b) = (lines[i - 1], lines[i]);
+            format!("{}-{} ({name})", a.min(b), a.max(b))
         }
     };
-    format!("lines {} (load), {} (unload)", around(&lp.load, &lines[0]), around(&lp.unload, &lines[1]))
+    format!("lines {}, {}", around(&lp.load, &lp.lines[0], "load"), around(&lp.unload, &lp.lines[1], "unload"))
 }
 
 /// Linear interpolation of a branch sorted by travel, inside its travel range.

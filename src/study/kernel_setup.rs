@@ -25,10 +25,18 @@ use crate::model::slot::Slot;
 use crate::model::system::{Params, Topology};
 use std::sync::Arc;
 
-/// The fit of a study's draft-gear loops (errors name the curve file).
+/// The fit of a study's draft-gear loops (errors name the curve file), refused if the loops
+/// create energy up to the study's solid travel under its speed law (the curve file was checked
+/// up to its largest tabulated travel, the default solid travel, when it was read).
 pub fn gear_fit(study: &Study) -> Result<GearFit, InputError> {
     let g = &study.draft_gear;
-    GearFit::fit(&g.loops, &g.curves_path.display().to_string())
+    let file = g.curves_path.display().to_string();
+    let fit = GearFit::fit(&g.loops, &file)?;
+    let beyond = g.solid_travel_m.is_some_and(|s| s > fit.largest_travel_m);
+    if beyond || (g.law.rule == crate::fit::SpeedRule::Energy && !fit.speed_independent()) {
+        super::curves::check_energy(&g.loops, &fit, &file, g.solid_travel_m, &g.law)?;
+    }
+    Ok(fit)
 }
 
 /// The elements that act in the motion (every one but those acting through normal forces).

@@ -375,3 +375,89 @@ fn a_case_row_with_too_many_or_too_few_fields_is_refused_naming_it() {
     let bad = err("a,b\n1,x\n");
     assert!(bad.contains("row 1") && bad.contains("not a number") && bad.contains('x'), "{bad}");
 }
+
+// ---- curve files: loops that create energy (issue 27) ---------------------------------------------
+
+/// One loop whose loading branch ends at 10 mm (100 kN) and whose unloading branch runs on to
+/// 60 mm (3000 kN): no two rows cross where both branches are tabulated, but beyond 10 mm the
+/// unloading branch lies far above the loading branch's continuation (at 20 km/h the gear gave
+/// back 7.7e5 J more than it took, with exit code 0).
+const ENERGY_FROM_BEYOND_THE_ROWS: &str = "impact_speed_kmh,branch,travel_mm,force_kn
+5,load,0,0
+5,load,0.1,80
+5,load,5,90
+5,load,10,100
+5,unload,0,0
+5,unload,10,50
+5,unload,30,500
+5,unload,60,3000
+";
+
+/// One loop whose branches both end at 30 mm, the unloading one steeper there (14 kN/mm against
+/// 2 kN/mm): a sound loop up to its last rows, but its continuations cross at about 31 mm.
+const CROSSING_PAST_THE_LAST_ROWS: &str = "impact_speed_kmh,branch,travel_mm,force_kn
+5,load,0,0
+5,load,0.1,80
+5,load,10,100
+5,load,20,120
+5,load,30,140
+5,unload,0,0
+5,unload,10,20
+5,unload,20,40
+5,unload,25,60
+5,unload,30,130
+";
+
+#[test]
+fn a_gear_loop_creating_energy_beyond_its_rows_is_refused() {
+    let dir = study_dir(&text("paper_case1.toml"), ENERGY_FROM_BEYOND_THE_ROWS);
+    let p = dir.path();
+    let needles = [
+        "data/mt2_draft_gear.csv",
+        "lines 5 (load, its last row), 7-8 (unload)",
+        "loop at 5 km/h, beyond the loading branch's last row (10 mm)",
+        "creates energy",
+        "unloading branch lies above the loading branch",
+        "the largest tabulated one, 60 mm",
+    ];
+    refused(
+        "energy beyond the rows",
+        p,
+        &["simulate", "study.toml", "--set", "striking_car.speed_kmh=20"],
+        &needles,
+        true,
+    );
+    std::fs::write(p.join("cases.csv"), "striking_car.speed_kmh\n20\n").unwrap();
+    let args = ["eval", "study.toml", "--cases", "cases.csv", "--out", "out.csv"];
+    refused("eval, energy beyond the rows", p, &args, &needles, true);
+}
+
+#[test]
+fn a_gear_loop_crossing_past_its_last_rows_is_refused_up_to_the_solid_travel() {
+    // Solid at its last rows (30 mm), the loop is sound and runs.
+    let dir = study_dir(&short(&text("paper_case1.toml")), CROSSING_PAST_THE_LAST_ROWS);
+    let p = dir.path();
+    let out = run_in(p, &["simulate", "study.toml", "--set", "draft_gear.solid_travel_mm=30"]);
+    assert_eq!(out.status.code(), Some(0), "solid at 30 mm: {}", String::from_utf8_lossy(&out.stderr));
+    // Left to its default (the largest tabulated travel, 30 mm), too.
+    let s = edit(&short(&text("paper_case1.toml")), "solid_travel_mm = 83.0", "");
+    std::fs::write(p.join("default.toml"), s).unwrap();
+    let out = run_in(p, &["simulate", "default.toml"]);
+    assert_eq!(out.status.code(), Some(0), "default solid travel: {}", String::from_utf8_lossy(&out.stderr));
+    // Solid at the study's 83 mm, its branches' continuations cross before the gear is solid.
+    let needles = [
+        "data/mt2_draft_gear.csv",
+        "lines 6 (load, its last row), 11 (unload, its last row)",
+        "loop at 5 km/h",
+        "creates energy",
+        "draft_gear.solid_travel_mm = 83 mm",
+    ];
+    refused("crossing before 83 mm", p, &["simulate", "study.toml"], &needles, true);
+    // A case table's solid travels: the first case whose gear would create energy is named.
+    std::fs::write(p.join("cases.csv"), "draft_gear.solid_travel_mm\n30\n29\n50\n40\n").unwrap();
+    let args =
+        ["eval", "study.toml", "--set", "draft_gear.solid_travel_mm=30", "--cases", "cases.csv", "--out", "o.csv"];
+    let needles =
+        ["cases.csv: row 3, column `draft_gear.solid_travel_mm` = 50", "data/mt2_draft_gear.csv", "creates energy"];
+    refused("case table, solid at 50 mm", p, &args, &needles, true);
+}
