@@ -191,10 +191,9 @@ fn write_through_temporary(path: &Path, bytes: &[u8], check_owner: bool) -> Resu
 }
 
 /// Where a file for `path` lands (links followed), and its temporary sibling
-/// `.<name>.railimpact-tmp`, opened empty and locked: a temporary a killed writer left is taken
-/// over, one a live writer holds is refused.
+/// `.<name>.railimpact-tmp`, opened empty and locked ([`lock_exact`]): a temporary a killed writer
+/// left is taken over, one a live writer holds is refused.
 fn temporary_for(path: &Path, check_owner: bool) -> Result<(PathBuf, PathBuf, std::fs::File)> {
-    use std::os::unix::fs::MetadataExt;
     let target = resolve_output_file(path)?;
     if check_owner {
         check_replaceable_file(&target, path)?;
@@ -202,28 +201,38 @@ fn temporary_for(path: &Path, check_owner: bool) -> Result<(PathBuf, PathBuf, st
     let dir = parent_of(&target);
     std::fs::create_dir_all(dir).map_err(|e| output_error(path, e))?;
     let tmp = dir.join(format!(".{}.railimpact-tmp", file_name(&target)));
+    let f = lock_exact(&tmp, path)?;
+    f.set_len(0).map_err(|e| output_error(path, e))?;
+    Ok((target, tmp, f))
+}
+
+/// Opens (creating it if need be) the file at exactly `path` and takes its lock without
+/// waiting; refuses (as [`OutputProblem::Locked`], reported as `given`) when another process
+/// holds it. A holder may remove or rename the file as it ends: a lock taken on a file no longer
+/// at `path` is taken again on the one now there, so two processes never both hold `path`.
+pub(crate) fn lock_exact(path: &Path, given: &Path) -> Result<std::fs::File> {
+    use std::os::unix::fs::MetadataExt;
     for _ in 0..100 {
         let f = std::fs::OpenOptions::new()
+            .read(true)
             .write(true)
             .create(true)
             .truncate(false)
-            .open(&tmp)
-            .map_err(|e| output_error(path, e))?;
+            .open(path)
+            .map_err(|e| output_error(given, e))?;
         match f.try_lock() {
             Ok(()) => {}
             Err(std::fs::TryLockError::WouldBlock) => {
-                return Err(problem(path, OutputProblem::Locked { lock: tmp }));
+                return Err(problem(given, OutputProblem::Locked { lock: path.to_path_buf() }));
             }
-            Err(std::fs::TryLockError::Error(e)) => return Err(output_error(path, e)),
+            Err(std::fs::TryLockError::Error(e)) => return Err(output_error(given, e)),
         }
-        // A writer that finished renamed the file away: lock the one now at the name.
-        let held = f.metadata().map_err(|e| output_error(path, e))?;
-        if std::fs::symlink_metadata(&tmp).is_ok_and(|m| m.ino() == held.ino() && m.dev() == held.dev()) {
-            f.set_len(0).map_err(|e| output_error(path, e))?;
-            return Ok((target, tmp, f));
+        let held = f.metadata().map_err(|e| output_error(given, e))?;
+        if std::fs::symlink_metadata(path).is_ok_and(|m| m.ino() == held.ino() && m.dev() == held.dev()) {
+            return Ok(f);
         }
     }
-    Err(problem(path, OutputProblem::Locked { lock: tmp }))
+    Err(problem(given, OutputProblem::Locked { lock: path.to_path_buf() }))
 }
 
 /// A file written in pieces, atomically: the bytes go to a temporary sibling (as in

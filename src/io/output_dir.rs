@@ -191,40 +191,16 @@ impl Lock {
     /// Takes the lock at `path`, or refuses when another process holds it (or a file of that
     /// name is not the tool's).
     fn take(path: &Path, given: &Path) -> Result<Lock> {
-        use std::io::{Read, Write};
-        use std::os::unix::fs::MetadataExt;
-        // A holder removes the file as it ends: a lock taken on a file that is no longer at its
-        // path is taken again on the new one.
-        for _ in 0..100 {
-            let mut file = std::fs::OpenOptions::new()
-                .read(true)
-                .write(true)
-                .create(true)
-                .truncate(false)
-                .open(path)
-                .map_err(|e| output_error(given, e))?;
-            match file.try_lock() {
-                Ok(()) => {}
-                Err(std::fs::TryLockError::WouldBlock) => {
-                    return Err(problem(given, OutputProblem::Locked { lock: path.to_path_buf() }))
-                }
-                Err(std::fs::TryLockError::Error(e)) => return Err(output_error(given, e)),
-            }
-            let held = file.metadata().map_err(|e| output_error(given, e))?;
-            let at_path = std::fs::symlink_metadata(path);
-            if !at_path.is_ok_and(|m| m.ino() == held.ino() && m.dev() == held.dev()) {
-                continue;
-            }
-            let mut text = String::new();
-            let _ = file.read_to_string(&mut text);
-            if !(text.is_empty() || text.starts_with(LOCK_TEXT)) {
-                return Err(problem(given, OutputProblem::InTheWay { path: path.to_path_buf() }));
-            }
-            file.set_len(0).map_err(|e| output_error(given, e))?;
-            let _ = writeln!(file, "{LOCK_TEXT} {}", std::process::id());
-            return Ok(Lock { path: path.to_path_buf(), file });
+        use std::io::{Read, Seek, Write};
+        let mut file = super::output::lock_exact(path, given)?;
+        let mut text = String::new();
+        let _ = file.read_to_string(&mut text);
+        if !(text.is_empty() || text.starts_with(LOCK_TEXT)) {
+            return Err(problem(given, OutputProblem::InTheWay { path: path.to_path_buf() }));
         }
-        Err(problem(given, OutputProblem::Locked { lock: path.to_path_buf() }))
+        file.set_len(0).and_then(|_| file.rewind()).map_err(|e| output_error(given, e))?;
+        let _ = writeln!(file, "{LOCK_TEXT} {}", std::process::id());
+        Ok(Lock { path: path.to_path_buf(), file })
     }
 }
 
