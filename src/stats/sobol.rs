@@ -9,7 +9,11 @@
 //! - `ST_i = (1/2N) Σ_j (f_A,j − f_AB⁽ⁱ⁾,j)² / V` (Jansen 1999; Saltelli et al. 2010, table 2 (f)).
 //!
 //! The bootstrap resamples the `N` blocks `j` with replacement `B` times (ChaCha20, seeded) and
-//! takes the `(1 ± L)/2` percentiles. An output with zero variance has no indices: `None`.
+//! takes the `(1 ± L)/2` percentiles. An output with zero variance has no indices: `None`. A
+//! resample whose output has zero variance has no indices either and is left out; when such
+//! resamples are a share `(1 − L)/2` or more of the `B` (an output that varies in a handful of
+//! blocks), the percentiles of the others no longer bound those of the whole bootstrap and the
+//! interval is no estimate: NaN at both ends (likewise with no resample at all).
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha20Rng;
@@ -52,7 +56,8 @@ fn percentile(sorted: &[f64], q: f64) -> f64 {
     sorted[lo] + (sorted[hi] - sorted[lo]) * (pos - lo as f64)
 }
 
-/// Sobol' indices of each input for one output; `None` when the output does not vary.
+/// Sobol' indices of each input for one output; `None` when the output does not vary. Intervals
+/// the bootstrap cannot bound are NaN (module doc).
 pub fn sobol_indices(
     fa: &[f64],
     fb: &[f64],
@@ -76,6 +81,10 @@ pub fn sobol_indices(
         }
     }
     let (qlo, qhi) = ((1.0 - level) / 2.0, (1.0 + level) / 2.0);
+    // The left-out resamples could lie anywhere: with a share `qlo` or more of them the interval's
+    // ends are not bounded by the kept ones.
+    let dropped = bootstrap - reps.len();
+    let bounded = bootstrap > 0 && (dropped as f64) < qlo * bootstrap as f64;
     Some(
         point
             .iter()
@@ -85,9 +94,14 @@ pub fn sobol_indices(
                 let mut b: Vec<f64> = reps.iter().map(|r| r[i].1).collect();
                 a.sort_by(f64::total_cmp);
                 b.sort_by(f64::total_cmp);
-                let band =
-                    |v: &[f64], x: f64| if v.is_empty() { (x, x) } else { (percentile(v, qlo), percentile(v, qhi)) };
-                let ((s1_low, s1_high), (st_low, st_high)) = (band(&a, s1), band(&b, st));
+                let band = |v: &[f64]| {
+                    if bounded && !v.is_empty() {
+                        (percentile(v, qlo), percentile(v, qhi))
+                    } else {
+                        (f64::NAN, f64::NAN)
+                    }
+                };
+                let ((s1_low, s1_high), (st_low, st_high)) = (band(&a), band(&b));
                 SobolIndex { s1, s1_low, s1_high, st, st_low, st_high }
             })
             .collect(),

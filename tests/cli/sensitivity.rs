@@ -144,3 +144,97 @@ fn sizes_that_cannot_be_held_or_are_too_small_for_the_inputs_are_refused() {
     assert!(stderr.contains("--per-level 1000000000000") && stderr.contains("GiB"), "{stderr}");
     assert!(!out.exists(), "nothing written");
 }
+
+/// The gondola's design with `solver.t_end_s` too short for its cases to settle (issue 27).
+fn short_gondola(out: &Path, t_end_s: &str) -> std::process::Output {
+    let t_end = format!("solver.t_end_s={t_end_s}");
+    let o = out.to_str().unwrap();
+    run(&[
+        "sensitivity",
+        "studies/gondola_double_stack_mc.toml",
+        "--samples",
+        "30",
+        "--seed",
+        "1",
+        "--set",
+        &t_end,
+        "--quiet",
+        "--out",
+        o,
+    ])
+}
+
+/// Issue 27: with no block of `d + 2` runs all ok there is nothing to estimate. The run is
+/// refused (exit code 2, one line with the runs not ok and what to do, nothing written), never
+/// reported as an output that no input changes.
+#[test]
+fn the_no_block_sensitivity_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s");
+    let o = short_gondola(&out, "0.05");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("none of the 30 blocks") && err.contains("210 of 210 runs not ok"), "{err}");
+    assert!(err.contains("raise solver.t_end_s") && err.contains("nothing was written"), "{err}");
+    assert!(!out.exists(), "nothing written");
+}
+
+/// Issue 27: with some blocks ok but fewer than the estimates need (the floor of N, 5 (d + 1)),
+/// every quantity is "no estimate": NaN rows in the tables, no reading, and never "no input
+/// changes it", "No effect" or a zero-width interval.
+#[test]
+fn too_few_usable_blocks_give_no_estimate() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s");
+    let o = short_gondola(&out, "0.6");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    for false_reading in ["no input changes it", "No effect", "Leading driver", "Negligible", "does not vary"] {
+        assert!(!report.contains(false_reading), "`{false_reading}` in\n{report}");
+    }
+    assert!(report.contains("fewer than the 30"), "{report}");
+    let sections = report.matches("\n### ").count();
+    assert!(sections > 0 && report.matches("\nNo estimate: ").count() == sections, "{report}");
+    for (f, cols) in [
+        ("sobol.parquet", &["s1", "s1_low", "s1_high", "st", "st_low", "st_high"][..]),
+        ("regression.parquet", &["src", "srrc", "r2", "r2_rank"][..]),
+    ] {
+        let t = railimpact::io::table::read_parquet(&out.join(f)).unwrap();
+        for c in cols {
+            let v = t.f64_column(c).unwrap();
+            assert!(!v.is_empty() && v.iter().all(|x| x.is_nan()), "{f} {c}: {v:?}");
+        }
+    }
+}
+
+/// Issue 27: an exceedance indicator crossed in fewer than five of the usable blocks gets no
+/// estimate (its indices would rest on those few blocks, and a bootstrap that misses them),
+/// whereas one that no run crosses still reads as not varying.
+#[test]
+fn an_event_crossed_in_a_handful_of_blocks_gets_no_estimate() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s");
+    // In the 25 blocks of this design 1{slip_lading_1_m > 0.24} is crossed in one block's A or B
+    // run, 1{slip_lading_1_m > 50} in none.
+    let o = sens(&out, &["--threshold", "slip_lading_1_m=0.24", "--threshold", "slip_lading_1_m=50"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let section = |q: &str| {
+        let start = report.find(&format!("### `{q}`")).unwrap_or_else(|| panic!("no section {q}"));
+        let rest = &report[start + 4..];
+        rest[..rest.find("\n### ").or_else(|| rest.find("![")).unwrap()].to_string()
+    };
+    let rare = section("1{slip_lading_1_m > 0.24}");
+    assert!(rare.contains("No estimate") && rare.contains("in only 1 of the 25 usable blocks"), "{rare}");
+    assert!(!rare.contains("Leading driver") && !rare.contains("no input changes it"), "{rare}");
+    let never = section("1{slip_lading_1_m > 50}");
+    assert!(never.contains("does not vary") && never.contains("no input changes it"), "{never}");
+    let sobol = railimpact::io::table::read_parquet(&out.join("sobol.parquet")).unwrap();
+    let (Some(railimpact::io::Column::Str(q)), Some(s1)) = (sobol.column("quantity"), sobol.f64_column("s1")) else {
+        panic!("sobol.parquet columns")
+    };
+    let rows: Vec<f64> =
+        q.iter().zip(&s1).filter(|(q, _)| *q == "1{slip_lading_1_m > 0.24}").map(|(_, v)| *v).collect();
+    assert!(rows.len() == 3 && rows.iter().all(|v| v.is_nan()), "{rows:?}");
+}

@@ -80,3 +80,27 @@ fn a_constant_output_has_no_indices() {
     assert!(sobol_indices(&z, &z, std::slice::from_ref(&z), 10, 0.95, 1).is_none());
     assert!(regression(&[vec![0.0, 1.0, 2.0]], &[2.0, 2.0, 2.0]).is_none());
 }
+
+/// Issue 27: an output that moves in one block of 50 has zero variance in about a third of the
+/// bootstrap resamples (those that miss the block); the others cannot bound the interval, which
+/// is then NaN ("no estimate"), never the percentiles of the resamples that happened to hold it.
+#[test]
+fn an_interval_the_bootstrap_cannot_bound_is_no_estimate() {
+    let n = 50;
+    let fa = vec![0.0; n];
+    let mut fb = vec![0.0; n];
+    fb[7] = 1.0;
+    let fab = vec![fa.clone(), fb.clone()];
+    let s = sobol_indices(&fa, &fb, &fab, 1000, 0.95, 11).expect("the output varies");
+    for ix in &s {
+        assert!(ix.s1.is_finite() && ix.st.is_finite(), "{ix:?}");
+        for end in [ix.s1_low, ix.s1_high, ix.st_low, ix.st_high] {
+            assert!(end.is_nan(), "an interval from a bootstrap that mostly missed the block: {ix:?}");
+        }
+    }
+    // With the block in every resample's reach (it moves in 40 of the 50 blocks) the intervals stand.
+    let fb: Vec<f64> = (0..n).map(|j| (j % 5 != 0) as u8 as f64 * j as f64).collect();
+    let fab = vec![fb.clone(), fa.clone()];
+    let s = sobol_indices(&fa, &fb, &fab, 1000, 0.95, 11).unwrap();
+    assert!(s.iter().all(|ix| ix.s1_low.is_finite() && ix.st_high.is_finite()), "{s:?}");
+}

@@ -9,10 +9,16 @@
 //! The design is Saltelli's, `N (d + 2)` runs ([`crate::sampling::saltelli`]); the regression uses
 //! its `2N` independent rows (`A` and `B`). Correlated inputs are refused: Sobol' indices assume
 //! independence. A block `j` any of whose `d + 2` runs did not end `ok` is left out of the
-//! estimates, and counted. An output that does not vary gets a note and no indices.
+//! estimates, and counted; a design with no block left is refused, one with fewer than
+//! [`min_blocks`] gives no estimate of any quantity. A quantity that moves in too few blocks
+//! ([`MIN_MOVING_BLOCKS`]) gets no estimate; one that takes a single value in every usable run
+//! gets a note that no input changes it, and no indices ([`Estimate`]).
 
 mod report;
 mod run;
 
 pub use report::{regression_table, sobol_table, write_report};
-pub use run::{check, run, QuantityIndices, SensOptions, SensRun, PER_INPUT, SENSITIVITY_BYTES};
+pub use run::{
+    check, indices_of, min_blocks, run, Estimate, QuantityIndices, SensOptions, SensRun, MIN_MOVING_BLOCKS, PER_INPUT,
+    SENSITIVITY_BYTES,
+};
