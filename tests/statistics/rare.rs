@@ -279,3 +279,44 @@ fn a_tail_of_slow_settling_cases_stops_the_run_or_is_counted() {
     assert_eq!(p(&out), p(&unlimited));
     assert!(p(&out) > 0.0);
 }
+
+/// Issue 27's audit: a run whose quantity saturates below the threshold stops with P̂ = 0. The
+/// report says there is no estimate and what bounds it, never that 0 is "an upper bound on the
+/// probability asked for", nor a CoV or a crude Monte Carlo cost of infinity.
+#[test]
+fn a_stalled_run_reports_no_estimate_not_a_zero_upper_bound() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r");
+    // With μ = 3 between the ladings the upper one barely moves on the lower: its slip there
+    // saturates near 0.05 mm, far below 10 mm.
+    let o = cli(&[
+        "rare",
+        "studies/paper_case1.toml",
+        "--quantity",
+        "slip_on_support_2_m",
+        "--threshold",
+        "0.01",
+        "--seed",
+        "1",
+        "--per-level",
+        "100",
+        "--set",
+        "striking_car.speed_kmh={ dist = \"uniform\", min = 5.0, max = 8.0 }",
+        "--set",
+        "lading.upper.mu=3",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("rare.json")).unwrap()).unwrap();
+    assert_eq!(json["probability"], 0.0, "the test needs a stalled run");
+    assert!(json["stop"].as_str().unwrap().starts_with("stalled"), "{}", json["stop"]);
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    for false_reading in ["an upper bound on the probability asked for", "| inf", "inf ("] {
+        assert!(!report.contains(false_reading), "`{false_reading}` in\n{report}");
+    }
+    assert!(report.contains("| probability | no estimate") && report.contains("No estimate of P("), "{report}");
+    assert!(report.contains("not that it cannot happen"), "{report}");
+}

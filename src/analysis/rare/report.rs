@@ -65,16 +65,47 @@ pub fn write_report(dir: &Path, run: &RareRun, command: &str) -> Result<()> {
     let _ = writeln!(s, "```sh\n{command}\n```\n");
     let pct = 100.0 * f.level;
     let _ = writeln!(s, "| result | value |\n|---|---|");
-    let _ = writeln!(s, "| probability | {:.4e} |", f.probability);
-    let _ = writeln!(
-        s,
-        "| coefficient of variation | {:.3} (Au & Beck {:.3}, genealogical {:.3}; the larger is used) |",
-        f.cov, f.cov_au_beck, f.cov_genealogy
-    );
-    let _ = writeln!(s, "| {pct:.0} % interval | [{:.4e}, {:.4e}] |", f.ci_low, f.ci_high);
+    if f.probability <= 0.0 {
+        let _ = writeln!(
+            s,
+            "| probability | no estimate (P̂ = 0: no sample above {}; see the reading) |",
+            f.final_threshold
+        );
+    } else if f.final_threshold == f.threshold {
+        let _ = writeln!(s, "| probability | {:.4e} |", f.probability);
+    } else {
+        // The estimate is of the last threshold reached, not of T.
+        let _ = writeln!(
+            s,
+            "| probability | {:.4e}, of P({} > {}), not of the threshold {} (see the reading) |",
+            f.probability, f.quantity, f.final_threshold, f.threshold
+        );
+    }
+    if f.probability > 0.0 {
+        let _ = writeln!(
+            s,
+            "| coefficient of variation | {:.3} (Au & Beck {:.3}, genealogical {:.3}; the larger is used) |",
+            f.cov, f.cov_au_beck, f.cov_genealogy
+        );
+        let _ = writeln!(s, "| {pct:.0} % interval | [{:.4e}, {:.4e}] |", f.ci_low, f.ci_high);
+    } else {
+        let _ = writeln!(s, "| coefficient of variation | – (no sample above {}: P̂ = 0 has none) |", f.final_threshold);
+        let _ = writeln!(
+            s,
+            "| {pct:.0} % interval | [0, {:.4e}] (the estimate of the level before: P({} > {}) is at most it) |",
+            f.ci_high, f.quantity, f.final_threshold
+        );
+    }
     let _ = writeln!(s, "| model runs | {} ({} levels) |", f.model_runs, f.levels.len());
-    let _ =
-        writeln!(s, "| crude Monte Carlo runs for the same CoV | {:.3e} ((1 − P)/(P δ²)) |", f.crude_mc_runs_same_cov);
+    if f.probability > 0.0 && f.crude_mc_runs_same_cov.is_finite() {
+        let _ = writeln!(
+            s,
+            "| crude Monte Carlo runs for the same CoV | {:.3e} ((1 − P)/(P δ²)) |",
+            f.crude_mc_runs_same_cov
+        );
+    } else {
+        let _ = writeln!(s, "| crude Monte Carlo runs for the same CoV | – (no CoV to match) |");
+    }
     let _ = writeln!(
         s,
         "| runs not ok | {} (a run not settled at `solver.t_end_s` whose running maximum is past a level counts in it; the others are undecided: {} level samples counted as not above their level, {} candidates rejected; a level with more than {} % of N undecided stops the run) |",
@@ -93,16 +124,17 @@ pub fn write_report(dir: &Path, run: &RareRun, command: &str) -> Result<()> {
     );
     for l in &f.levels {
         let acc = l.acceptance_rate.map_or("–".to_string(), |a| format!("{a:.3}"));
+        // A level with no sample above its threshold has no δ (p_j = 0).
+        let delta = if l.cov.is_finite() { format!("{:.3}", l.cov) } else { "–".to_string() };
         let _ = writeln!(
             s,
-            "| {} | {:.6} | {:.4} | {} | {} | {acc} | {:.2} | {:.3} | {} | {} | {} |",
+            "| {} | {:.6} | {:.4} | {} | {} | {acc} | {:.2} | {delta} | {} | {} | {} |",
             l.level,
             l.threshold,
             l.conditional_probability,
             l.n,
             l.n_chains,
             l.gamma,
-            l.cov,
             l.n_failed,
             l.n_undecided,
             l.n_rejected_undecided
@@ -150,18 +182,48 @@ pub fn write_report(dir: &Path, run: &RareRun, command: &str) -> Result<()> {
     write_atomic(&dir.join("report.md"), s.as_bytes())
 }
 
-/// A plain-language reading of the result.
+/// A plain-language reading of the result: only what the samples support (no probability of T
+/// when the levels did not reach it, no estimate from no sample above it).
 fn reading(run: &RareRun) -> String {
     let f = &run.facts;
-    if !f.target_reached {
+    if f.probability <= 0.0 {
+        let bound = if f.levels.len() > 1 && f.ci_high < 1.0 {
+            format!(
+                "The samples bound it from above by the estimate of the level before, P ≤ {:.3e} (itself an estimate).",
+                f.ci_high
+            )
+        } else {
+            "Level 0 is the only level, so the samples bound it by nothing below 1.".into()
+        };
         return format!(
-            "The run stopped before reaching {} ({}): the estimate {:.3e} is P({} > {:.6}), an upper bound on the probability asked for.",
-            f.threshold, f.stop, f.probability, f.quantity, f.final_threshold
+            "No estimate of P({} > {}): no sample exceeded {} ({}), so P̂ = 0, which says only that the event is too rare for these samples to reach, not that it cannot happen. {bound} A quantity that saturates below the threshold stops here; one that does not may be reached with more samples per level (--per-level) or more levels (--max-levels).",
+            f.quantity, f.threshold, f.final_threshold, f.stop
         );
     }
-    let per = if f.probability > 0.0 { 1.0 / f.probability } else { f64::INFINITY };
+    if !f.target_reached {
+        return format!(
+            "The run stopped before reaching {} ({}): P̂ = {:.3e} estimates P({} > {:.6}), the last threshold reached, which bounds the probability asked for from above; P({} > {}) itself has no estimate here ({:.0} % interval of the bound [{:.3e}, {:.3e}]).",
+            f.threshold,
+            f.stop,
+            f.probability,
+            f.quantity,
+            f.final_threshold,
+            f.quantity,
+            f.threshold,
+            100.0 * f.level,
+            f.ci_low,
+            f.ci_high
+        );
+    }
+    let per = 1.0 / f.probability;
+    let ratio = f.crude_mc_runs_same_cov / f.model_runs as f64;
+    let cost = if ratio >= 1.0 {
+        format!("{ratio:.0} times as many")
+    } else {
+        format!("{ratio:.2} times as many: crude Monte Carlo is the cheaper method at this probability")
+    };
     let mut s = format!(
-        "In about one coupling in {per:.3e}, `{}` exceeds {} (P = {:.3e}, {:.0} % interval [{:.3e}, {:.3e}]). Subset simulation used {} model runs; crude Monte Carlo would need about {:.2e} runs for the same CoV {:.2}, {:.0} times as many.",
+        "In about one coupling in {per:.3e}, `{}` exceeds {} (P = {:.3e}, {:.0} % interval [{:.3e}, {:.3e}]). Subset simulation used {} model runs; crude Monte Carlo would need about {:.2e} runs for the same CoV {:.2}, {cost}.",
         f.quantity,
         f.threshold,
         f.probability,
@@ -171,7 +233,6 @@ fn reading(run: &RareRun) -> String {
         f.model_runs,
         f.crude_mc_runs_same_cov,
         f.cov,
-        f.crude_mc_runs_same_cov / f.model_runs as f64
     );
     if let Some(dp) = &f.design_point {
         let lead = dp.iter().max_by(|a, b| a.u.abs().total_cmp(&b.u.abs()));
