@@ -67,6 +67,10 @@ pub enum Unidentifiable {
     /// Confidence level outside (0, 1).
     #[error("fragility fit: confidence level {level} is outside (0, 1)")]
     InvalidLevel { level: f64 },
+    /// No case at all (every case undecided at the threshold, say): nothing to fit, and nothing
+    /// said of θ.
+    #[error("no case is decided at this threshold (none ran to an answer there): nothing to fit a fragility to")]
+    NoCases,
     /// No case exceeded: θ lies above every tested speed.
     #[error("no exceedances in {n} cases: the fragility median lies above every simulated speed and cannot be fitted")]
     NoExceedance { n: usize },
@@ -345,14 +349,18 @@ fn check(groups: &[SpeedGroup], level: f64) -> Result<(), Unidentifiable> {
     }
     let n = groups.iter().map(|g| g.exceeded + g.not_exceeded).sum::<u64>() as usize;
     let n_exceed = groups.iter().map(|g| g.exceeded).sum::<u64>() as usize;
+    // Too few cases first: "no exceedance in 3 cases" would place θ above every speed on 3 cases.
+    if n == 0 {
+        return Err(Unidentifiable::NoCases);
+    }
+    if n < MIN_CASES {
+        return Err(Unidentifiable::TooFewCases { n, min: MIN_CASES });
+    }
     if n_exceed == 0 {
         return Err(Unidentifiable::NoExceedance { n });
     }
     if n_exceed == n {
         return Err(Unidentifiable::AllExceed { n });
-    }
-    if n < MIN_CASES {
-        return Err(Unidentifiable::TooFewCases { n, min: MIN_CASES });
     }
     if groups.iter().all(|g| g.speed_kmh == groups[0].speed_kmh) {
         return Err(Unidentifiable::NoSpeedSpread { speed_kmh: groups[0].speed_kmh });

@@ -117,3 +117,39 @@ fn a_fit_on_two_exceedances_is_left_out_with_the_rule_as_reason() {
         assert!(f.fit.median_low_kmh >= 4.0 && f.fit.median_high_kmh <= 9.0, "{f:?}");
     }
 }
+
+/// Issue 27's audit: with `solver.t_end_s` too short for any case to settle, no case is decided at
+/// a threshold the running maxima did not pass. The fragility of such a threshold is left out as
+/// having no case to fit, never as "no exceedances in 0 cases: the fragility median lies above
+/// every simulated speed", and its exceedance probability is no estimate, not NaN.
+#[test]
+fn a_threshold_no_case_decides_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("m");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_railimpact"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args([
+            "run",
+            "studies/paper_case1.toml",
+            "--samples",
+            "50",
+            "--seed",
+            "1",
+            "--set",
+            "striking_car.speed_kmh={ dist = \"uniform\", min = 5.0, max = 8.0 }",
+            "--set",
+            "solver.t_end_s=0.05",
+            "--threshold",
+            "slip_lading_1_m=0.1",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(!summary.contains("in 0 cases") && !summary.contains("NaN"), "{summary}");
+    assert!(summary.contains("`slip_lading_1_m` > 0.1: no case is decided at this threshold"), "{summary}");
+    assert!(summary.contains("| `slip_lading_1_m` | 0.1000 | 0 / 0 | 50 | no estimate |"), "{summary}");
+}
