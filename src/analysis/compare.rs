@@ -197,9 +197,14 @@ pub fn write_comparison(
     }
     s.push('\n');
     let limits: Vec<f64> = methods[0].rows.iter().map(|r| r.threshold).collect();
+    let unit = unit_of(quantity);
+    // Each run's intervals are at its own confidence level (`run --level`).
+    let level = methods[0].facts.level;
+    let one_level = methods.iter().all(|m| m.facts.level == level);
+    let band = if one_level { format!("{:.0} % interval", 100.0 * level) } else { "interval".to_string() };
     let _ = write!(s, "| method | cases (not ok) |");
     for l in &limits {
-        let _ = write!(s, " P(> {l} m) [95 % interval] |");
+        let _ = write!(s, " P(> {l}{unit}) [{band}] |");
     }
     let _ = writeln!(s, "\n|---|---|{}", "---|".repeat(limits.len()));
     for m in methods {
@@ -208,10 +213,10 @@ pub fn write_comparison(
             match m.rows.iter().find(|r| r.threshold == *l) {
                 Some(r) => {
                     let decided = r.n - r.undecided;
+                    let p = if decided > 0 { format!("{:.4}", r.probability) } else { "no estimate".into() };
                     let _ = write!(
                         s,
-                        " {:.4} [{:.4}, {:.4}] ({}/{decided}{}) |",
-                        r.probability,
+                        " {p} [{:.4}, {:.4}] ({}/{decided}{}) |",
                         r.ci_low,
                         r.ci_high,
                         r.exceed_count,
@@ -223,7 +228,16 @@ pub fn write_comparison(
         }
         s.push('\n');
     }
-    static_beside_dynamic(&mut s, methods, &limits);
+    if !one_level {
+        let levels: Vec<String> =
+            methods.iter().map(|m| format!("{} {:.0} %", m.title, 100.0 * m.facts.level)).collect();
+        let _ = writeln!(
+            s,
+            "\nThe runs' intervals are at different confidence levels (`run --level`): {}.",
+            levels.join(", ")
+        );
+    }
+    static_beside_dynamic(&mut s, methods, &limits, quantity);
     let _ = writeln!(s, "\n## Restraint forces and breaks (ok cases)\n");
     let _ = writeln!(
         s,
@@ -234,14 +248,9 @@ pub fn write_comparison(
             let broke = m.flags.broken.iter().find(|(b, _)| b == e).map_or("–".to_string(), |(_, k)| {
                 format!("{k} of {} cases ({:.2} %)", m.cases, 100.0 * *k as f64 / m.cases.max(1) as f64)
             });
-            let _ = writeln!(
-                s,
-                "| {} | `{e}` | {:.0} kN | {:.0} kN | {:.0} kN | {broke} |",
-                m.title,
-                med / 1e3,
-                p99 / 1e3,
-                max / 1e3
-            );
+            // No ok case: no force to state.
+            let kn = |v: f64| if v.is_finite() { format!("{:.0} kN", v / 1e3) } else { "–".to_string() };
+            let _ = writeln!(s, "| {} | `{e}` | {} | {} | {} | {broke} |", m.title, kn(*med), kn(*p99), kn(*max));
         }
     }
     let _ = writeln!(
@@ -270,7 +279,11 @@ pub fn write_comparison(
         series.push(Series { name: String::new(), points: bars, style: Style::Intervals });
     }
     let panel = Panel {
-        title: format!("P({quantity} > limit), 95 % Clopper-Pearson intervals"),
+        title: if one_level {
+            format!("P({quantity} > limit), {:.0} % Clopper-Pearson intervals", 100.0 * level)
+        } else {
+            format!("P({quantity} > limit), Clopper-Pearson intervals at each run's level")
+        },
         x_label: format!("limit on {label}"),
         y_label: "probability per coupling".into(),
         series,
@@ -290,13 +303,19 @@ pub fn write_comparison(
 
 /// The loading rules' static verdict (from each run's `run.json`) beside the probability of a
 /// damaging shift at the smallest limit.
-fn static_beside_dynamic(s: &mut String, methods: &[Method], limits: &[f64]) {
+fn static_beside_dynamic(s: &mut String, methods: &[Method], limits: &[f64], quantity: &str) {
     let Some(&limit) = limits.first() else {
         return;
     };
+    let unit = unit_of(quantity);
+    let event = if quantity.starts_with("slip") {
+        format!("a shift past {limit}{unit}")
+    } else {
+        format!("`{quantity}` above {limit}{unit}")
+    };
     let _ = writeln!(
         s,
-        "\n## Static rule against dynamic probability\n\nThe loading rules' static check (EN 12195-1's longitudinal balance: friction plus half each direct lashing's breaking load towards the impact, a blocking counted as holding; UIC 1 g for ordinary, 4 g for hump or fly shunting), at the nominal values, beside the probability of a shift past {limit} m in the couplings simulated here.\n\n| method | holds at 1 g | holds at 4 g | P(> {limit} m) |\n|---|---|---|---|"
+        "\n## Static rule against dynamic probability\n\nThe loading rules' static check (EN 12195-1's longitudinal balance: friction plus half each direct lashing's breaking load towards the impact, a blocking counted as holding; UIC 1 g for ordinary, 4 g for hump or fly shunting), at the nominal values, beside the probability of {event} in the couplings simulated here.\n\n| method | holds at 1 g | holds at 4 g | P(> {limit}{unit}) |\n|---|---|---|---|"
     );
     for m in methods {
         let verdict = |g: f64| {
@@ -307,8 +326,20 @@ fn static_beside_dynamic(s: &mut String, methods: &[Method], limits: &[f64]) {
                 (false, false) => "no",
             }
         };
-        let p =
-            m.rows.iter().find(|r| r.threshold == limit).map_or("–".to_string(), |r| format!("{:.4}", r.probability));
+        let p = m.rows.iter().find(|r| r.threshold == limit).map_or("–".to_string(), |r| {
+            if r.n > r.undecided {
+                format!("{:.4}", r.probability)
+            } else {
+                "no estimate".to_string()
+            }
+        });
         let _ = writeln!(s, "| {} | {} | {} | {p} |", m.title, verdict(1.0), verdict(4.0));
     }
+}
+
+/// The unit of a per-case output from its name's suffix (`slip_lading_1_m`: " m"), with its
+/// leading space; empty for a name without one.
+fn unit_of(quantity: &str) -> &'static str {
+    const UNITS: [(&str, &str); 5] = [("_m_s2", " m/s²"), ("_kmh", " km/h"), ("_m", " m"), ("_n", " N"), ("_j", " J")];
+    UNITS.iter().find(|(suffix, _)| quantity.ends_with(suffix)).map_or("", |(_, u)| u)
 }

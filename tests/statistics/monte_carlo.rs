@@ -399,3 +399,51 @@ fn parquet_files_are_arrow_writers_bytes_on_any_thread_count() {
         assert!(read_parquet(&file).unwrap() == groups[0], "{threads} threads: read back");
     }
 }
+
+/// Issue 27's audit: `compare` labels the intervals with the runs' own confidence level and the
+/// limits with the quantity's unit (runs at `--level 0.9` compared on the coupler force: not
+/// "95 % interval", not "m").
+#[test]
+fn compare_states_the_runs_level_and_the_quantitys_unit() {
+    let dir = tempfile::tempdir().unwrap();
+    let cli = |args: &[&str]| {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_railimpact"))
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    };
+    let mut runs = Vec::new();
+    for mu in ["0.4", "0.5"] {
+        let d = dir.path().join(format!("mu{mu}"));
+        let (m, t) = (format!("lading.lower.mu={mu}"), format!("title=mu {mu}"));
+        cli(&[
+            "run",
+            "studies/paper_case1.toml",
+            "--samples",
+            "60",
+            "--seed",
+            "1",
+            "--level",
+            "0.9",
+            "--set",
+            "striking_car.speed_kmh={ dist = \"uniform\", min = 5.0, max = 8.0 }",
+            "--set",
+            &m,
+            "--set",
+            &t,
+            "--threshold",
+            "peak_coupler_force_n=1.5e6",
+            "--quiet",
+            "--out",
+            d.to_str().unwrap(),
+        ]);
+        runs.push(d.to_str().unwrap().to_string());
+    }
+    let out = dir.path().join("c");
+    cli(&["compare", &runs[0], &runs[1], "--quantity", "peak_coupler_force_n", "--out", out.to_str().unwrap()]);
+    let md = std::fs::read_to_string(out.join("comparison.md")).unwrap();
+    assert!(md.contains("P(> 1500000 N) [90 % interval]"), "{md}");
+    assert!(!md.contains("95 %") && !md.contains("1500000 m"), "{md}");
+}
