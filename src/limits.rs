@@ -1,6 +1,7 @@
 //! Bounds on what an input can make the tool read or compute, checked before the work starts:
 //! input files are read only when they are regular files below a size limit (a study or a curve
-//! file 64 MiB, a case table 1 GiB and 10^8 cells), a case may take at most 10^9 RK4 steps, and
+//! file 64 MiB, a case table 1 GiB, 10^4 columns, 10^6 rows and 10^8 cells, limits whose memory
+//! is measured in `docs/input.md`), a case may take at most 10^9 RK4 steps, and
 //! the command line's thread and bootstrap counts are capped. Used by `study` and `io` alike, so
 //! it imports nothing of the crate but the error types.
 
@@ -14,6 +15,14 @@ pub const TEXT_FILE_MAX_BYTES: u64 = 64 << 20;
 pub const CASE_TABLE_MAX_BYTES: u64 = 1 << 30;
 /// Most cells (rows × columns) of a case table: 800 MB as `f64`.
 pub const CASE_TABLE_MAX_CELLS: u64 = 100_000_000;
+/// Most columns of a case table (a study has a few dozen parameters, a long line of cars a few
+/// hundred): a header's names cost memory per column before any row is read.
+pub const CASE_TABLE_MAX_COLUMNS: u64 = 10_000;
+/// Most rows (cases) of a case table: `eval` holds every case's outputs until it writes them,
+/// about 2 kB a case (measured, `docs/input.md`), so 10^6 cases take about 2 GB.
+pub const CASE_TABLE_MAX_ROWS: u64 = 1_000_000;
+/// Largest metadata (footer) of a Parquet case table, decoded before any row is read.
+pub const PARQUET_FOOTER_MAX_BYTES: u64 = 64 << 20;
 /// Most RK4 steps one case may take, `t_end_s / step_s`.
 pub const MAX_STEPS: f64 = 1e9;
 /// Most worker threads (`--threads`).

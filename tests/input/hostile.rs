@@ -461,3 +461,56 @@ fn a_gear_loop_crossing_past_its_last_rows_is_refused_up_to_the_solid_travel() {
         ["cases.csv: row 3, column `draft_gear.solid_travel_mm` = 50", "data/mt2_draft_gear.csv", "creates energy"];
     refused("case table, solid at 50 mm", p, &args, &needles, true);
 }
+
+// ---- case tables at and beyond their limits (issue 27) ---------------------------------------------
+
+/// A header of more columns than the limit (10^4) is refused before any row is read: one line
+/// naming the file and the count, quickly (one row of 10^8 cells, inside the byte and cell limits,
+/// aborted the process: its names and columns took 136 bytes a cell).
+#[test]
+fn a_case_table_wider_than_the_column_limit_is_refused_up_front() {
+    let limit = railimpact::limits::CASE_TABLE_MAX_COLUMNS as usize;
+    let dir = study_dir(&short(&text("paper_case1.toml")), &curves());
+    let p = dir.path();
+    let mut names = vec!["striking_car.speed_kmh".to_string()];
+    names.extend((1..=limit).map(|i| format!("c{i}")));
+    let row = vec!["5"; names.len()].join(",");
+    std::fs::write(p.join("wide.csv"), format!("{}\n{row}\n", names.join(","))).unwrap();
+    let args = ["eval", "study.toml", "--cases", "wide.csv", "--out", "out.csv"];
+    let needles = ["wide.csv", &format!("{} columns", limit + 1), &format!("limit of {limit}")];
+    refused("CSV of 10001 columns", p, &args, &needles, true);
+    // The same in Parquet.
+    use arrow_array::{ArrayRef, Float64Array, RecordBatch};
+    use arrow_schema::{DataType, Field, Schema};
+    use std::sync::Arc;
+    let fields: Vec<Field> = names.iter().map(|n| Field::new(n, DataType::Float64, false)).collect();
+    let schema = Arc::new(Schema::new(fields));
+    let column: ArrayRef = Arc::new(Float64Array::from(vec![5.0]));
+    let batch = RecordBatch::try_new(schema.clone(), vec![column; names.len()]).unwrap();
+    let mut w =
+        parquet::arrow::ArrowWriter::try_new(std::fs::File::create(p.join("wide.parquet")).unwrap(), schema, None)
+            .unwrap();
+    w.write(&batch).unwrap();
+    w.close().unwrap();
+    let args = ["eval", "study.toml", "--cases", "wide.parquet", "--out", "out.csv"];
+    refused("Parquet of 10001 columns", p, &args, &["wide.parquet", &format!("{} columns", limit + 1)], true);
+    // At the limit a header is read (and its unknown names refused as such).
+    let at_limit = format!("{}\n{}\n", names[..limit].join(","), vec!["5"; limit].join(","));
+    std::fs::write(p.join("at_limit.csv"), at_limit).unwrap();
+    let args = ["eval", "study.toml", "--cases", "at_limit.csv", "--out", "out.csv"];
+    refused("CSV of 10000 columns", p, &args, &["at_limit.csv", "unknown column `c1`"], true);
+}
+
+/// More rows than the limit (10^6: `eval` holds about 2 kB of outputs a case) are refused before
+/// any is read, not evaluated for hours into memory that may not be there.
+#[test]
+fn a_case_table_longer_than_the_row_limit_is_refused_up_front() {
+    let limit = railimpact::limits::CASE_TABLE_MAX_ROWS as usize;
+    let dir = study_dir(&short(&text("paper_case1.toml")), &curves());
+    let p = dir.path();
+    let mut csv = String::from("striking_car.speed_kmh\n");
+    csv.push_str(&"5\n".repeat(limit + 1));
+    std::fs::write(p.join("long.csv"), csv).unwrap();
+    let args = ["eval", "study.toml", "--cases", "long.csv", "--out", "out.csv"];
+    refused("CSV of 1000001 rows", p, &args, &["long.csv", &format!("{} rows", limit + 1), "limit of 1000000"], true);
+}
