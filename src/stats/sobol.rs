@@ -66,6 +66,39 @@ pub fn sobol_indices(
     level: f64,
     seed: u64,
 ) -> Option<Vec<SobolIndex>> {
+    sobol_with_replicates(fa, fb, fab, bootstrap, level, seed).map(|(ix, _)| ix)
+}
+
+/// The bootstrap resamples' indices, `(S1, ST)` per input for each resample that has them, out of
+/// `bootstrap` drawn.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Replicates {
+    reps: Vec<Vec<(f64, f64)>>,
+    bootstrap: usize,
+}
+
+impl Replicates {
+    /// The share of all the resamples drawn in which input `a`'s total index exceeds input `b`'s
+    /// (a resample without indices counts against it): how well the data tell `a` ahead of `b`.
+    /// At `(1 + L)/2` or more, the one-sided percentile bound of `ST_a − ST_b` at that level
+    /// lies above 0.
+    pub fn st_ahead_share(&self, a: usize, b: usize) -> f64 {
+        if self.bootstrap == 0 {
+            return 0.0;
+        }
+        self.reps.iter().filter(|r| r[a].1 > r[b].1).count() as f64 / self.bootstrap as f64
+    }
+}
+
+/// [`sobol_indices`] with its bootstrap resamples' indices (the same numbers).
+pub fn sobol_with_replicates(
+    fa: &[f64],
+    fb: &[f64],
+    fab: &[Vec<f64>],
+    bootstrap: usize,
+    level: f64,
+    seed: u64,
+) -> Option<(Vec<SobolIndex>, Replicates)> {
     let n = fa.len();
     let all: Vec<usize> = (0..n).collect();
     let point = estimate(fa, fb, fab, &all)?;
@@ -85,25 +118,24 @@ pub fn sobol_indices(
     // ends are not bounded by the kept ones.
     let dropped = bootstrap - reps.len();
     let bounded = bootstrap > 0 && (dropped as f64) < qlo * bootstrap as f64;
-    Some(
-        point
-            .iter()
-            .enumerate()
-            .map(|(i, &(s1, st))| {
-                let mut a: Vec<f64> = reps.iter().map(|r| r[i].0).collect();
-                let mut b: Vec<f64> = reps.iter().map(|r| r[i].1).collect();
-                a.sort_by(f64::total_cmp);
-                b.sort_by(f64::total_cmp);
-                let band = |v: &[f64]| {
-                    if bounded && !v.is_empty() {
-                        (percentile(v, qlo), percentile(v, qhi))
-                    } else {
-                        (f64::NAN, f64::NAN)
-                    }
-                };
-                let ((s1_low, s1_high), (st_low, st_high)) = (band(&a), band(&b));
-                SobolIndex { s1, s1_low, s1_high, st, st_low, st_high }
-            })
-            .collect(),
-    )
+    let indices = point
+        .iter()
+        .enumerate()
+        .map(|(i, &(s1, st))| {
+            let mut a: Vec<f64> = reps.iter().map(|r| r[i].0).collect();
+            let mut b: Vec<f64> = reps.iter().map(|r| r[i].1).collect();
+            a.sort_by(f64::total_cmp);
+            b.sort_by(f64::total_cmp);
+            let band = |v: &[f64]| {
+                if bounded && !v.is_empty() {
+                    (percentile(v, qlo), percentile(v, qhi))
+                } else {
+                    (f64::NAN, f64::NAN)
+                }
+            };
+            let ((s1_low, s1_high), (st_low, st_high)) = (band(&a), band(&b));
+            SobolIndex { s1, s1_low, s1_high, st, st_low, st_high }
+        })
+        .collect();
+    Some((indices, Replicates { reps, bootstrap }))
 }

@@ -238,3 +238,44 @@ fn an_event_crossed_in_a_handful_of_blocks_gets_no_estimate() {
         q.iter().zip(&s1).filter(|(q, _)| *q == "1{slip_lading_1_m > 0.24}").map(|(_, v)| *v).collect();
     assert!(rows.len() == 3 && rows.iter().all(|v| v.is_nan()), "{rows:?}");
 }
+
+/// Issue 27's audit: "Leading driver" only where the bootstrap tells the first input's total index
+/// ahead of the second's at the run's level. In the committed gondola design the two frictions'
+/// ST for a slip of the upper lading past 0.15 m (0.64 and 0.61, overlapping intervals) are not
+/// told apart; the impact speed's lead for the lower lading's slip is.
+#[test]
+fn a_lead_the_bootstrap_does_not_resolve_is_not_called_the_leading_driver() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("g");
+    let o = out.to_str().unwrap();
+    let r = run(&[
+        "sensitivity",
+        "studies/gondola_double_stack_mc.toml",
+        "--samples",
+        "4096",
+        "--seed",
+        "2026",
+        "--quiet",
+        "--out",
+        o,
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let reading = |q: &str| {
+        let start = report.find(&format!("### `{q}`")).unwrap_or_else(|| panic!("no section {q}"));
+        let rest = &report[start + 4..];
+        rest[..rest.find("\n### ").or_else(|| rest.find("![")).unwrap()].to_string()
+    };
+    let tied = reading("1{slip_on_support_2_m > 0.15}");
+    assert!(!tied.contains("Leading driver"), "{tied}");
+    assert!(
+        tied.contains("Largest total index: `lading.lower.mu`")
+            && tied.contains("not told apart from `lading.upper.mu`"),
+        "{tied}"
+    );
+    let clear = reading("slip_lading_1_m");
+    assert!(
+        clear.contains("Leading driver: `striking_car.speed_kmh`") && clear.contains("Next: `lading.lower.mu`"),
+        "{clear}"
+    );
+}

@@ -104,3 +104,22 @@ fn an_interval_the_bootstrap_cannot_bound_is_no_estimate() {
     let s = sobol_indices(&fa, &fb, &fab, 1000, 0.95, 11).unwrap();
     assert!(s.iter().all(|ix| ix.s1_low.is_finite() && ix.st_high.is_finite()), "{s:?}");
 }
+
+/// Issue 27's audit: the share of bootstrap resamples in which one input's total index exceeds
+/// another's tells a lead from a tie: `y = 3 x1 + x2` puts x1 ahead in every resample, `y = x1 + x2`
+/// (equal indices) in neither nearly all nor nearly none.
+#[test]
+fn the_bootstrap_tells_a_lead_from_a_tie() {
+    use railimpact::stats::sobol::sobol_with_replicates;
+    let (n, d) = (2000, 2);
+    let rows = saltelli_uniforms(5, n, d);
+    let share = |f: &dyn Fn(&[f64]) -> f64| {
+        let y: Vec<f64> = rows.iter().map(|u| f(u)).collect();
+        let at = |k: usize| (0..n).map(|j| y[j * (d + 2) + k]).collect::<Vec<f64>>();
+        let fab: Vec<Vec<f64>> = (0..d).map(|i| at(2 + i)).collect();
+        sobol_with_replicates(&at(0), &at(1), &fab, 500, 0.95, 3).unwrap().1.st_ahead_share(0, 1)
+    };
+    assert_eq!(share(&|x| 3.0 * x[0] + x[1]), 1.0);
+    let tie = share(&|x| x[0] + x[1]);
+    assert!(tie > 0.025 && tie < 0.975, "share {tie}");
+}

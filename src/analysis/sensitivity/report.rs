@@ -251,23 +251,36 @@ fn interval(lo: f64, hi: f64) -> String {
 
 /// A plain-language reading of one quantity's indices.
 fn reading(run: &SensRun, qi: &QuantityIndices, sob: &[SobolIndex]) -> String {
-    let mut order: Vec<usize> = (0..sob.len()).filter(|&i| qi.has_indices(i)).collect();
+    let order = qi.by_st();
     if order.is_empty() {
         // Not reached: a quantity no single input moves has no estimate (`run::indices_of`).
         return "No input changed it on its own.".into();
     }
-    order.sort_by(|&a, &b| sob[b].st.total_cmp(&sob[a].st));
     let name = |i: usize| crate::text::markdown(&run.parameters[i].0);
     let lead = order[0];
+    // The lead is stated only when the bootstrap tells it ahead of the second at the level.
+    let told = qi.lead_share.is_none_or(|share| share >= (1.0 + run.options.level) / 2.0);
     let mut t = format!(
-        "Leading driver: `{}` (ST = {:.2}, S1 = {:.2}): on its own it explains about {:.0} % of the variance of `{}`.",
+        "{}: `{}` (ST = {:.2}, S1 = {:.2}): on its own it explains about {:.0} % of the variance of `{}`.",
+        if told { "Leading driver" } else { "Largest total index" },
         name(lead),
         sob[lead].st,
         sob[lead].s1,
         100.0 * sob[lead].s1.clamp(0.0, 1.0),
         qi.quantity
     );
-    if let Some(&second) = order.get(1) {
+    if let (Some(&second), false) = (order.get(1), told) {
+        let _ = write!(
+            t,
+            " It is not told apart from `{}` (ST = {:.2}): `{}` has the larger ST in only {:.0} % of the bootstrap resamples, fewer than the {:.1} % a lead at the {:.0} % level needs.",
+            name(second),
+            sob[second].st,
+            name(lead),
+            100.0 * qi.lead_share.unwrap_or(0.0),
+            50.0 * (1.0 + run.options.level),
+            100.0 * run.options.level
+        );
+    } else if let Some(&second) = order.get(1) {
         if sob[second].st > 0.05 {
             let _ = write!(t, " Next: `{}` (ST = {:.2}).", name(second), sob[second].st);
         }

@@ -8,7 +8,7 @@ use crate::error::{InputError, Result};
 use crate::kernel::BatchOptions;
 use crate::sampling::saltelli::saltelli_row;
 use crate::stats::regression::{regression, Regression};
-use crate::stats::sobol::{sobol_indices, SobolIndex};
+use crate::stats::sobol::{sobol_with_replicates, SobolIndex};
 use crate::study::{gear_fit, CaseTable, Study};
 use std::time::Instant;
 
@@ -51,12 +51,24 @@ pub struct QuantityIndices {
     /// Per input: it has no effect on the quantity (every `AB⁽ⁱ⁾` run gave exactly the output of
     /// its `A` run). Such an input gets a note and no indices, like a quantity that does not vary.
     pub no_effect: Vec<bool>,
+    /// With two inputs or more with indices: the share of the bootstrap resamples in which the
+    /// input of the largest total index ([`QuantityIndices::by_st`]'s first) has a larger one
+    /// than the second ([`crate::stats::sobol::Replicates::st_ahead_share`]).
+    pub lead_share: Option<f64>,
 }
 
 impl QuantityIndices {
     /// Whether input `i` gets indices for this quantity.
     pub fn has_indices(&self, i: usize) -> bool {
         self.sobol.is_some() && !self.no_effect[i]
+    }
+
+    /// The inputs with indices by total index, largest first (ties in input order).
+    pub fn by_st(&self) -> Vec<usize> {
+        let Some(sob) = &self.sobol else { return Vec::new() };
+        let mut order: Vec<usize> = (0..sob.len()).filter(|&i| self.has_indices(i)).collect();
+        order.sort_by(|&a, &b| sob[b].st.total_cmp(&sob[a].st));
+        order
     }
 }
 
@@ -262,6 +274,7 @@ pub fn indices_of(
         sobol: None,
         regression: None,
         no_effect: vec![false; d],
+        lead_share: None,
     };
     let (k, min) = (blocks.len(), min_blocks(d));
     if k < min {
@@ -294,7 +307,9 @@ pub fn indices_of(
             ),
         });
     }
-    let Some(sobol) = sobol_indices(&fa, &fb, &fab, opts.bootstrap, opts.level, opts.seed ^ 0x5eed_b007) else {
+    let Some((sobol, reps)) =
+        sobol_with_replicates(&fa, &fb, &fab, opts.bootstrap, opts.level, opts.seed ^ 0x5eed_b007)
+    else {
         return none(Estimate::NoEstimate {
             reason: "its variance over the A and B runs is not a finite number".into(),
         });
@@ -310,11 +325,16 @@ pub fn indices_of(
     let rows: Vec<usize> = blocks.iter().flat_map(|&j| [j * (d + 2), j * (d + 2) + 1]).collect();
     let xs: Vec<Vec<f64>> = x.iter().map(|c| rows.iter().map(|&r| c[r]).collect()).collect();
     let ys: Vec<f64> = rows.iter().map(|&r| y[r]).collect();
-    QuantityIndices {
+    let mut qi = QuantityIndices {
         quantity,
         estimate: Estimate::Indices,
         sobol: Some(sobol),
         regression: regression(&xs, &ys),
         no_effect,
+        lead_share: None,
+    };
+    if let [first, second, ..] = qi.by_st()[..] {
+        qi.lead_share = Some(reps.st_ahead_share(first, second));
     }
+    qi
 }
