@@ -162,13 +162,16 @@ pub fn beside_output(path: &Path, what: &str) -> Result<PathBuf> {
     Ok(beside(&dir_target(path)?, what))
 }
 
-/// Removes folder `dir` if it carries the tool's marker; refuses it as in the way otherwise.
-/// Nothing there: nothing to do.
+/// Removes folder `dir` if it carries the tool's marker, or holds nothing but a marker being
+/// written (a writer killed as it made the folder); refuses it as in the way otherwise. Nothing
+/// there: nothing to do.
 pub fn remove_marked(dir: &Path, given: &Path) -> Result<()> {
+    let marker_tmp = format!("{MARKER}.railimpact-tmp");
+    let unmarked_but_ours = || entries(dir).is_ok_and(|names| names.iter().all(|n| *n == marker_tmp));
     match std::fs::symlink_metadata(dir) {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
         Err(e) => return Err(output_error(given, e)),
-        Ok(m) if m.is_dir() && Marker::read(dir).is_some() => {}
+        Ok(m) if m.is_dir() && (Marker::read(dir).is_some() || unmarked_but_ours()) => {}
         Ok(_) => return Err(problem(given, OutputProblem::InTheWay { path: dir.to_path_buf() })),
     }
     std::fs::remove_dir_all(dir).map_err(|e| output_error(given, e))
