@@ -1,5 +1,7 @@
 //! `railimpact sensitivity` end to end: the files and their schema, the note for an output that
-//! does not vary, reproducibility with the seed, and the refusal of correlated inputs.
+//! does not vary, reproducibility with the seed, the refusal of correlated inputs, and readings
+//! only where the usable blocks support them (issue 27: a design with no usable block refused,
+//! "no estimate" for too few, a lead the bootstrap does not resolve not called one).
 
 use std::path::Path;
 use std::process::Command;
