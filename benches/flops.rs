@@ -8,8 +8,6 @@
 
 use railimpact::kernel::feed::NoFeed;
 use railimpact::kernel::{run, Control, NoObserver, Track, Workspace};
-use railimpact::model::coupling::Coupling;
-use railimpact::model::gear::GearLaw;
 use railimpact::model::gear_surface::GearSurface;
 use railimpact::model::system::Params;
 use railimpact::model::Lane;
@@ -136,34 +134,14 @@ fn main() {
     let fit = gear_fit(&study).expect("fit");
     let s = setup(&study, &fit);
     let p = &s.params;
-    let lift_law = |g: &GearLaw<f64>| GearLaw {
-        inv_travel_ref_per_m: C(g.inv_travel_ref_per_m),
-        load_n: g.load_n.map(C),
-        unload_n: g.unload_n.map(C),
-        load_end_slope_n: C(g.load_end_slope_n),
-        unload_end_slope_n: C(g.unload_end_slope_n),
-        solid_travel_m: C(g.solid_travel_m),
-        solid_stiffness_n_per_m: C(g.solid_stiffness_n_per_m),
-        inv_switching_speed_s_per_m: C(g.inv_switching_speed_s_per_m),
-    };
-    let couplings = p
-        .couplings
-        .iter()
-        .map(|c| Coupling {
-            law: lift_law(&c.law),
-            slack_m: C(c.slack_m),
-            latched: C(c.latched),
-            latching: C(c.latching),
-            loaded: C(c.loaded),
-        })
-        .collect();
+    let couplings = p.couplings.iter().map(|c| c.map(C)).collect();
     let mut pc = Params {
         mass_kg: lift(&p.mass_kg),
         inv_mass_per_kg: lift(&p.inv_mass_per_kg),
         elements: p.elements.iter().map(|c| c.map(C)).collect(),
         couplings,
         brakes: p.brakes.iter().map(|c| c.map(C)).collect(),
-        surface: GearSurface::constant(&lift_law(&p.couplings[0].law)),
+        surface: GearSurface::constant(&p.couplings[0].law.map(C)),
     };
     let c = &s.control;
     let mut ctl = Control {

@@ -36,8 +36,7 @@ use super::observer::Observer;
 use super::rosenbrock::{dense_coefficients, first_stage, keep_last_stage, trial_step, RosenbrockWorkspace};
 use super::stop::{all_finite, close_energy, rest_test, stop};
 use super::track::{code, keep_max, observe_extremes, towards_impact, Track};
-use crate::model::latch::update_couplings;
-use crate::model::system::{derivatives, Params, Topology};
+use crate::model::system::{derivatives, start_step, Params, Topology};
 use crate::model::Lane;
 
 /// First trial step of every case (s).
@@ -114,7 +113,7 @@ pub fn run<L: Lane, O: Observer<L>, F: Feed<L>>(
         if any_deformable {
             deform_elements(topo, p, y, running, track);
         }
-        let relaw = update_couplings(topo, p, y, running, &mut track.loop_extrapolated);
+        let relaw = start_step(topo, p, y, running, &mut track.loop_extrapolated);
         let broke = any_breakable && break_elements(topo, p, y, &ws.element_force_n, running, track);
         if relaw || broke {
             first_stage(topo, p, y, ws);
@@ -255,21 +254,17 @@ fn observe_step<L: Lane>(
         let on_support = if s == car { r } else { relative_extreme(topo, y, h_s, ws, first + j, s).0 };
         track.max_slip_on_support_m[j] = keep_max(accept, track.max_slip_on_support_m[j], on_support.abs());
     }
-    let half = L::splat(0.5);
     let mut s_peak = L::splat(0.0);
     for k in 0..topo.n_couplings() {
         let (closing, at) = relative_extreme(topo, y, h_s, ws, k, k + 1);
-        let travel = closing * half;
+        let opening = || relative_extreme(topo, y, h_s, ws, k + 1, k).0;
+        let (travel, draft) = topo.couplings[k].travels(&p.couplings[k], closing, opening);
         track.max_gear_travel_m = keep_max(accept, track.max_gear_travel_m, travel);
         track.max_coupling_travel_m[k] = keep_max(accept, track.max_coupling_travel_m[k], travel);
         if k == topo.impact {
             s_peak = at;
         }
-        let c = &p.couplings[k];
-        let latched = c.latched.gt(half);
-        if L::any(latched) {
-            let opening = relative_extreme(topo, y, h_s, ws, k + 1, k).0;
-            let draft = L::select(latched, (opening - c.slack_m) * half, L::splat(0.0));
+        if let Some(draft) = draft {
             track.max_gear_travel_m = keep_max(accept, track.max_gear_travel_m, draft);
             track.max_coupling_travel_m[k] = keep_max(accept, track.max_coupling_travel_m[k], draft);
         }

@@ -119,18 +119,11 @@ pub struct CaseOutputs {
     pub coupling_peak_buff_force_n: Vec<f64>,
     pub coupling_peak_draft_force_n: Vec<f64>,
     pub coupling_max_travel_m: Vec<f64>,
+    /// The largest value of each coupling's internal states (a cushioning unit's stroke, m), in
+    /// state order.
+    pub coupling_max_state: Vec<f64>,
     /// The state it ended in, when its setup asked to keep it. Not a column.
     pub end: Option<Box<EndState>>,
-}
-
-/// Name of body `b` of the seed's two-car line in column names: `striking_car`, `struck_car`,
-/// `lading_1`, … (a line of named cars: `Topology::body_name`).
-pub fn body_column_name(b: usize) -> String {
-    match b {
-        0 => "striking_car".into(),
-        1 => "struck_car".into(),
-        _ => format!("lading_{}", b - 1),
-    }
 }
 
 impl CaseOutputs {
@@ -144,8 +137,8 @@ impl CaseOutputs {
         let final_slip_lading_m = (0..topo.n_ladings()).map(|j| signed(j, topo.lading_car[j])).collect();
         let final_slip_on_support_m = topo.support.iter().enumerate().map(|(j, &s)| signed(j, s)).collect();
         let order = topo.coupling_order();
-        let solid =
-            (0..topo.n_couplings()).any(|k| track.max_coupling_travel_m[k] > s.params.couplings[k].law.solid_travel_m);
+        let solid = (0..topo.n_couplings())
+            .any(|k| track.max_coupling_travel_m[k] > topo.couplings[k].solid_travel_m(&s.params.couplings[k]));
         CaseOutputs {
             status: Status::from_code(track.status),
             slip_lading_m: track.max_slip_lading_m.clone(),
@@ -171,7 +164,7 @@ impl CaseOutputs {
             work_damping_j: y[topo.w_damping()],
             work_lashing_break_j: track.work_break_j,
             loop_speed_extrapolated: s.loop_speed_extrapolated || track.loop_extrapolated > 0.5,
-            gear_solid: track.max_gear_travel_m > s.params.couplings[topo.impact].law.solid_travel_m || solid,
+            gear_solid: solid,
             element_peak_force_n: track.peak_element_force_n.clone(),
             element_broken: track.broken.iter().map(|&b| b > 0.5).collect(),
             element_permanent_m: track.permanent_m.clone(),
@@ -180,6 +173,7 @@ impl CaseOutputs {
             coupling_peak_buff_force_n: order.iter().map(|&k| track.peak_buff_force_n[k]).collect(),
             coupling_peak_draft_force_n: order.iter().map(|&k| track.peak_draft_force_n[k]).collect(),
             coupling_max_travel_m: order.iter().map(|&k| track.max_coupling_travel_m[k]).collect(),
+            coupling_max_state: track.max_state.clone(),
             end: None,
         }
     }
@@ -218,6 +212,7 @@ impl CaseOutputs {
             coupling_peak_buff_force_n: vec![0.0; topo.n_couplings()],
             coupling_peak_draft_force_n: vec![0.0; topo.n_couplings()],
             coupling_max_travel_m: vec![0.0; topo.n_couplings()],
+            coupling_max_state: vec![0.0; topo.n_states()],
             end: None,
         }
     }
@@ -303,6 +298,13 @@ impl CaseOutputs {
                 f(&|| format!("peak_coupler_force_{}_n", i + 1), self.coupling_peak_buff_force_n[i]);
                 f(&|| format!("peak_draft_force_{}_n", i + 1), self.coupling_peak_draft_force_n[i]);
                 f(&|| format!("max_gear_travel_{}_m", i + 1), self.coupling_max_travel_m[i]);
+            }
+            let base = 2 * topo.n_bodies() + 4;
+            for (i, &k) in topo.coupling_order().iter().enumerate() {
+                for (n, stem) in topo.couplings[k].state_outputs().iter().enumerate() {
+                    let v = self.coupling_max_state[topo.state_offset[k] - base + n];
+                    f(&|| format!("{stem}_{}_m", i + 1), v);
+                }
             }
         }
     }

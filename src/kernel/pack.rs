@@ -9,8 +9,6 @@ use super::feed::Feed;
 use super::outputs::{CaseOutputs, EndState};
 use super::setup::Setup;
 use super::track::Track;
-use crate::model::coupling::Coupling;
-use crate::model::gear::GearLaw;
 use crate::model::gear_surface::GearSurface;
 use crate::model::system::Params;
 use crate::model::Lane;
@@ -102,11 +100,7 @@ fn params_pairs<L: GroupLane>(p: &mut Params<L>, s: &Params<f64>, mut f: impl Fn
         }
     }
     for (c, sc) in p.couplings.iter_mut().zip(&s.couplings) {
-        law_pairs(&mut c.law, &sc.law, &mut f);
-        f(&mut c.slack_m, sc.slack_m);
-        f(&mut c.latched, sc.latched);
-        f(&mut c.latching, sc.latching);
-        f(&mut c.loaded, sc.loaded);
+        c.pairs(sc, &mut f);
     }
     for (c, sc) in p.brakes.iter_mut().zip(&s.brakes) {
         for (v, &x) in c.iter_mut().zip(sc) {
@@ -114,33 +108,6 @@ fn params_pairs<L: GroupLane>(p: &mut Params<L>, s: &Params<f64>, mut f: impl Fn
         }
     }
     p.surface.pairs(&s.surface, &mut f);
-}
-
-/// [`params_pairs`] for one gear law.
-fn law_pairs<L: GroupLane>(g: &mut GearLaw<L>, sg: &GearLaw<f64>, f: &mut impl FnMut(&mut L, f64)) {
-    f(&mut g.inv_travel_ref_per_m, sg.inv_travel_ref_per_m);
-    for (v, &x) in g.load_n.iter_mut().zip(&sg.load_n).chain(g.unload_n.iter_mut().zip(&sg.unload_n)) {
-        f(v, x);
-    }
-    f(&mut g.load_end_slope_n, sg.load_end_slope_n);
-    f(&mut g.unload_end_slope_n, sg.unload_end_slope_n);
-    f(&mut g.solid_travel_m, sg.solid_travel_m);
-    f(&mut g.solid_stiffness_n_per_m, sg.solid_stiffness_n_per_m);
-    f(&mut g.inv_switching_speed_s_per_m, sg.inv_switching_speed_s_per_m);
-}
-
-/// `law` with every value splat to all lanes.
-fn splat_law<L: GroupLane>(g: &GearLaw<f64>) -> GearLaw<L> {
-    GearLaw {
-        inv_travel_ref_per_m: L::splat(g.inv_travel_ref_per_m),
-        load_n: g.load_n.map(L::splat),
-        unload_n: g.unload_n.map(L::splat),
-        load_end_slope_n: L::splat(g.load_end_slope_n),
-        unload_end_slope_n: L::splat(g.unload_end_slope_n),
-        solid_travel_m: L::splat(g.solid_travel_m),
-        solid_stiffness_n_per_m: L::splat(g.solid_stiffness_n_per_m),
-        inv_switching_speed_s_per_m: L::splat(g.inv_switching_speed_s_per_m),
-    }
 }
 
 /// Calls `f` on every per-lane field of `c` with the matching one of `s` (the method is the
@@ -189,6 +156,7 @@ fn track_pairs<L: GroupLane>(t: &mut Track<L>, s: &mut Track<f64>, mut f: impl F
         (&mut t.peak_buff_force_n, &mut s.peak_buff_force_n),
         (&mut t.peak_draft_force_n, &mut s.peak_draft_force_n),
         (&mut t.max_coupling_travel_m, &mut s.max_coupling_travel_m),
+        (&mut t.max_state, &mut s.max_state),
     ];
     for (vs, xs) in vectors {
         for (v, x) in vs.iter_mut().zip(xs.iter_mut()) {
@@ -267,19 +235,9 @@ pub fn pack_group<L: GroupLane>(setups: &[Setup]) -> (Params<L>, Control<L>, Vec
         mass_kg: fp.mass_kg.iter().map(splat).collect(),
         inv_mass_per_kg: fp.inv_mass_per_kg.iter().map(splat).collect(),
         elements: fp.elements.iter().map(|c| c.map(L::splat)).collect(),
-        couplings: fp
-            .couplings
-            .iter()
-            .map(|c| Coupling {
-                law: splat_law(&c.law),
-                slack_m: L::splat(c.slack_m),
-                latched: L::splat(c.latched),
-                latching: L::splat(c.latching),
-                loaded: L::splat(c.loaded),
-            })
-            .collect(),
+        couplings: fp.couplings.iter().map(|c| c.map(L::splat)).collect(),
         brakes: fp.brakes.iter().map(|c| c.map(L::splat)).collect(),
-        surface: GearSurface::constant(&splat_law(&fp.couplings[0].law)),
+        surface: GearSurface::constant(&fp.couplings[0].law.map(L::splat)),
     };
     p.surface.degree = fp.surface.degree;
     let c = &first.control;

@@ -22,8 +22,7 @@ use super::observer::Observer;
 use super::rk4_step::{finish_step, first_stage, Step, Workspace};
 use super::stop::{close_energy, rest_test, stop};
 use super::track::{observe_extremes, Track};
-use crate::model::latch::update_couplings;
-use crate::model::system::{Params, Topology};
+use crate::model::system::{start_step, Params, Topology};
 use crate::model::Lane;
 
 /// Runs every lane from `y` (initial state, advanced in place) until all have ended and `feed`
@@ -57,7 +56,7 @@ pub fn run<L: Lane, O: Observer<L>, F: Feed<L>>(
         if any_deformable {
             deform_elements(topo, p, y, running, track);
         }
-        let relaw = update_couplings(topo, p, y, running, &mut track.loop_extrapolated);
+        let relaw = start_step(topo, p, y, running, &mut track.loop_extrapolated);
         let broke = any_breakable && break_elements(topo, p, y, &ws.element_force_n, running, track);
         if relaw || broke {
             c = first_stage(topo, p, y, ws);

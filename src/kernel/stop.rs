@@ -4,13 +4,15 @@
 //! - *unstable*: some state entry is not finite;
 //! - *settled* (status ok): the rest criterion ([`rest_test`]) has held long enough: for
 //!   `settle_steps` consecutive steps (RK4), or at `y_n` and at the start of every accepted step
-//!   over the last `settle_time_s` (adaptive). The criterion: every coupling is at rest (one not
-//!   latched: open and opening, `Δx <= 0` and `Δv <= 0`, as in the seed; a latched one: its cars
-//!   moving together, `|ṡ| <=` [`REST_SPEED_M_S`]), every braked car stands (`|ẋ| <=`
+//!   over the last `settle_time_s` (adaptive). The criterion: every coupling is at rest by its
+//!   kind (`CouplingLaw::at_rest`; an AAR coupler not latched: open and opening, `Δx <= 0` and
+//!   `Δv <= 0`, as in the seed; a latched one: its cars moving together, `|ṡ| <=`
+//!   [`REST_SPEED_M_S`]), every braked car stands (`|ẋ| <=`
 //!   [`REST_SPEED_M_S`]), every element's two bodies move with a relative speed of at most
 //!   [`REST_SPEED_M_S`] (a fixed speed, not the friction switching speed), and on every lading
-//!   the elastic force of its elements (springs, lashings, blocking) is at most what its friction
-//!   contact can hold at rest, `μ_s N` (`μN` without a static coefficient) plus [`REST_FORCE_N`]. Then nothing would move the ladings again:
+//!   the elastic force of its elements (springs, lashings, blocking) is at most what its contact
+//!   can hold at rest (`Element::holding_n`: a friction contact's `μ_s N`, `μN` without a static
+//!   coefficient) plus [`REST_FORCE_N`]. Then nothing would move the ladings again:
 //!   without elastic force the struck car and its ladings feel only internal friction, which
 //!   damps every relative speed; an elastic force that friction holds does not slide the lading
 //!   (an undamped spring without friction never settles);
@@ -23,8 +25,7 @@
 use super::control::Control;
 use super::track::{code, Track};
 use crate::model::brake;
-use crate::model::friction::holding_n;
-use crate::model::system::{mechanical_energy, Coupler, Params, Topology};
+use crate::model::system::{couplings_at_rest, mechanical_energy, Coupler, Params, Topology};
 use crate::model::Lane;
 
 /// Relative speed below which two bodies count as moving together (m/s).
@@ -79,22 +80,9 @@ pub(crate) fn rest_test<L: Lane>(
     body_scratch: &mut [L],
 ) -> L::Mask {
     let zero = L::splat(0.0);
-    let half = L::splat(0.5);
     let rest_speed = L::splat(REST_SPEED_M_S);
     let rest_force = L::splat(REST_FORCE_N);
-    let mut at_rest = zero.le(zero);
-    for (k, c) in couplers.iter().enumerate() {
-        // Open and opening; or, latched, the cars moving together.
-        let open = L::and(c.travel_m.le(zero), c.closing_speed_m_s.le(zero));
-        let latched = p.couplings[k].latched.gt(half);
-        let rests = if L::any(latched) {
-            let together = c.closing_speed_m_s.abs().le(rest_speed);
-            L::or(L::and(latched, together), L::and(L::not(latched), open))
-        } else {
-            open
-        };
-        at_rest = L::and(at_rest, rests);
-    }
+    let mut at_rest = couplings_at_rest(topo, p, y, couplers, rest_speed);
     for (car, &braked) in topo.braked.iter().enumerate() {
         if braked {
             let stands = y[topo.v(car)].abs().le(rest_speed);
@@ -111,7 +99,8 @@ pub(crate) fn rest_test<L: Lane>(
         body_scratch[slot.anchor] = body_scratch[slot.anchor] - el;
     }
     for j in 0..topo.n_ladings() {
-        let held = holding_n(&p.elements[j]) + rest_force;
+        let contact = topo.contact(j);
+        let held = topo.elements[contact].kind.holding_n(&p.elements[contact]) + rest_force;
         at_rest = L::and(at_rest, body_scratch[topo.first_lading() + j].abs().le(held));
     }
     at_rest

@@ -41,6 +41,8 @@ pub struct Track<L: Copy> {
     pub peak_buff_force_n: Vec<L>,
     pub peak_draft_force_n: Vec<L>,
     pub max_coupling_travel_m: Vec<L>,
+    /// The largest value of each coupling's internal states, in state order.
+    pub max_state: Vec<L>,
     /// 1 once a coupling picked its loop at a speed outside the tested loops.
     pub loop_extrapolated: L,
     /// `max |ẍ|` per body (m/s²).
@@ -86,6 +88,7 @@ impl<L: Lane> Track<L> {
             peak_buff_force_n: vec![z; topo.n_couplings()],
             peak_draft_force_n: vec![z; topo.n_couplings()],
             max_coupling_travel_m: vec![z; topo.n_couplings()],
+            max_state: vec![z; topo.n_states()],
             loop_extrapolated: z,
             peak_accel_m_s2: vec![z; topo.n_bodies()],
             peak_element_force_n: vec![z; topo.n_elements()],
@@ -134,6 +137,7 @@ impl<L: Lane> Track<L> {
             &mut self.peak_buff_force_n,
             &mut self.peak_draft_force_n,
             &mut self.max_coupling_travel_m,
+            &mut self.max_state,
             &mut self.peak_accel_m_s2,
             &mut self.peak_element_force_n,
             &mut self.broken,
@@ -183,6 +187,10 @@ pub(crate) fn observe_extremes<L: Lane>(
         track.max_coupling_travel_m[k] = keep_max(running, track.max_coupling_travel_m[k], travel);
         track.peak_buff_force_n[k] = keep_max(running, track.peak_buff_force_n[k], c.buff_force_n);
         track.peak_draft_force_n[k] = keep_max(running, track.peak_draft_force_n[k], c.draft_force_n);
+    }
+    let base = 2 * topo.n_bodies() + 4;
+    for (i, m) in track.max_state.iter_mut().enumerate() {
+        *m = keep_max(running, *m, y[base + i]);
     }
     for b in 0..topo.n_bodies() {
         track.peak_accel_m_s2[b] = keep_max(running, track.peak_accel_m_s2[b], dydt[topo.v(b)].abs());

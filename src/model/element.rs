@@ -145,6 +145,12 @@ pub trait Element {
     fn partials<L: Lane>(_c: &Coeffs<L>, _dx: L, _dv: L) -> Partials<L> {
         Partials::zero()
     }
+    /// What it holds its body with at rest (N), for the stopping rule: a lading's contact's
+    /// `μ_s N`. Default: nothing (an element that is not a contact).
+    #[inline(always)]
+    fn holding_n<L: Lane>(_c: &Coeffs<L>) -> L {
+        L::splat(0.0)
+    }
     /// Lanes in which the element breaks while carrying `force_n`. Default: it never breaks.
     #[inline(always)]
     fn breaks<L: Lane>(_c: &Coeffs<L>, _force_n: L) -> L::Mask {
@@ -204,81 +210,85 @@ pub trait Element {
 
 /// Declares the registered kinds: the modules, the [`Kind`](super::Kind) enum and its dispatch.
 macro_rules! elements {
-    ($($variant:ident => $module:ident :: $ty:ident),* $(,)?) => {
-        $(pub mod $module;)*
+    ($($(#[$attr:meta])* $variant:ident => $module:ident :: $ty:ident),* $(,)?) => {
+        $($(#[$attr])* pub mod $module;)*
 
         /// The registered element kinds.
         #[derive(Debug, Clone, Copy, PartialEq, Eq)]
         pub enum Kind {
-            $($variant),*
+            $($(#[$attr])* $variant),*
         }
 
         impl Kind {
             /// Every kind, in registration order.
-            pub const ALL: &'static [Kind] = &[$(Kind::$variant),*];
+            pub const ALL: &'static [Kind] = &[$($(#[$attr])* Kind::$variant),*];
 
             pub fn name(self) -> &'static str {
-                match self { $(Kind::$variant => <$module::$ty as $crate::model::element::Element>::KIND),* }
+                match self { $($(#[$attr])* Kind::$variant => <$module::$ty as $crate::model::element::Element>::KIND),* }
             }
             pub fn from_name(name: &str) -> Option<Kind> {
                 Kind::ALL.iter().copied().find(|k| k.name() == name)
             }
             pub fn attach(self) -> $crate::model::element::Attach {
-                match self { $(Kind::$variant => <$module::$ty as $crate::model::element::Element>::ATTACH),* }
+                match self { $($(#[$attr])* Kind::$variant => <$module::$ty as $crate::model::element::Element>::ATTACH),* }
             }
             pub fn params(self) -> &'static [$crate::model::param::ParamSpec] {
-                match self { $(Kind::$variant => <$module::$ty as $crate::model::element::Element>::PARAMS),* }
+                match self { $($(#[$attr])* Kind::$variant => <$module::$ty as $crate::model::element::Element>::PARAMS),* }
             }
             pub fn check(self, si: &[f64]) -> Result<(), (&'static str, &'static str)> {
-                match self { $(Kind::$variant => <$module::$ty as $crate::model::element::Element>::check(si)),* }
+                match self { $($(#[$attr])* Kind::$variant => <$module::$ty as $crate::model::element::Element>::check(si)),* }
             }
             pub fn coefficients(self, si: &[f64], ctx: &$crate::model::element::Context) -> [f64; $crate::model::element::COEFFS] {
-                match self { $(Kind::$variant => <$module::$ty as $crate::model::element::Element>::coefficients(si, ctx)),* }
+                match self { $($(#[$attr])* Kind::$variant => <$module::$ty as $crate::model::element::Element>::coefficients(si, ctx)),* }
             }
             #[inline(always)]
             pub fn eval<L: $crate::model::Lane>(self, c: &$crate::model::element::Coeffs<L>, dx: L, dv: L) -> $crate::model::element::Eval<L> {
-                match self { $(Kind::$variant => <$module::$ty as $crate::model::element::Element>::eval(c, dx, dv)),* }
+                match self { $($(#[$attr])* Kind::$variant => <$module::$ty as $crate::model::element::Element>::eval(c, dx, dv)),* }
             }
             #[inline(always)]
             pub fn energy<L: $crate::model::Lane>(self, c: &$crate::model::element::Coeffs<L>, dx: L) -> L {
-                match self { $(Kind::$variant => <$module::$ty as $crate::model::element::Element>::energy(c, dx)),* }
+                match self { $($(#[$attr])* Kind::$variant => <$module::$ty as $crate::model::element::Element>::energy(c, dx)),* }
             }
             #[inline(always)]
             pub fn partials<L: $crate::model::Lane>(self, c: &$crate::model::element::Coeffs<L>, dx: L, dv: L) -> $crate::model::element::Partials<L> {
-                match self { $(Kind::$variant => <$module::$ty as $crate::model::element::Element>::partials(c, dx, dv)),* }
+                match self { $($(#[$attr])* Kind::$variant => <$module::$ty as $crate::model::element::Element>::partials(c, dx, dv)),* }
+            }
+            #[inline(always)]
+            pub fn holding_n<L: $crate::model::Lane>(self, c: &$crate::model::element::Coeffs<L>) -> L {
+                match self { $($(#[$attr])* Kind::$variant => <$module::$ty as $crate::model::element::Element>::holding_n(c)),* }
             }
             #[inline(always)]
             pub fn breaks<L: $crate::model::Lane>(self, c: &$crate::model::element::Coeffs<L>, force_n: L) -> L::Mask {
-                match self { $(Kind::$variant => <$module::$ty as $crate::model::element::Element>::breaks(c, force_n)),* }
+                match self { $($(#[$attr])* Kind::$variant => <$module::$ty as $crate::model::element::Element>::breaks(c, force_n)),* }
             }
             #[inline(always)]
             pub fn broken<L: $crate::model::Lane>(self, c: &$crate::model::element::Coeffs<L>) -> $crate::model::element::Coeffs<L> {
-                match self { $(Kind::$variant => <$module::$ty as $crate::model::element::Element>::broken(c)),* }
+                match self { $($(#[$attr])* Kind::$variant => <$module::$ty as $crate::model::element::Element>::broken(c)),* }
             }
             pub fn reversed(self, c: &[f64; $crate::model::element::COEFFS]) -> [f64; $crate::model::element::COEFFS] {
-                match self { $(Kind::$variant => <$module::$ty as $crate::model::element::Element>::reversed(c)),* }
+                match self { $($(#[$attr])* Kind::$variant => <$module::$ty as $crate::model::element::Element>::reversed(c)),* }
             }
             pub fn can_deform(self) -> bool {
-                match self { $(Kind::$variant => <$module::$ty as $crate::model::element::Element>::can_deform()),* }
+                match self { $($(#[$attr])* Kind::$variant => <$module::$ty as $crate::model::element::Element>::can_deform()),* }
             }
             #[inline(always)]
             pub fn deform<L: $crate::model::Lane>(self, c: &$crate::model::element::Coeffs<L>, dx: L) -> $crate::model::element::Flow<L> {
-                match self { $(Kind::$variant => <$module::$ty as $crate::model::element::Element>::deform(c, dx)),* }
+                match self { $($(#[$attr])* Kind::$variant => <$module::$ty as $crate::model::element::Element>::deform(c, dx)),* }
             }
             pub fn failure_load_n(self, si: &[f64]) -> Option<f64> {
-                match self { $(Kind::$variant => <$module::$ty as $crate::model::element::Element>::failure_load_n(si)),* }
+                match self { $($(#[$attr])* Kind::$variant => <$module::$ty as $crate::model::element::Element>::failure_load_n(si)),* }
             }
             pub fn static_capacity_n(self, si: &[f64], mu: f64) -> Option<f64> {
-                match self { $(Kind::$variant => <$module::$ty as $crate::model::element::Element>::static_capacity_n(si, mu)),* }
+                match self { $($(#[$attr])* Kind::$variant => <$module::$ty as $crate::model::element::Element>::static_capacity_n(si, mu)),* }
             }
             pub fn can_break(self) -> bool {
-                match self { $(Kind::$variant => <$module::$ty as $crate::model::element::Element>::can_break()),* }
+                match self { $($(#[$attr])* Kind::$variant => <$module::$ty as $crate::model::element::Element>::can_break()),* }
             }
             pub fn outputs(self, si: &[f64]) -> &'static [$crate::model::element::Output] {
-                match self { $(Kind::$variant => <$module::$ty as $crate::model::element::Element>::outputs(si)),* }
+                match self { $($(#[$attr])* Kind::$variant => <$module::$ty as $crate::model::element::Element>::outputs(si)),* }
             }
             pub fn clamping_force_n(self, si: &[f64]) -> f64 {
-                match self { $(Kind::$variant => <$module::$ty as $crate::model::element::Element>::clamping_force_n(si)),* }
+                match self { $($(#[$attr])* Kind::$variant => <$module::$ty as $crate::model::element::Element>::clamping_force_n(si)),* }
             }
         }
     };

@@ -96,6 +96,11 @@ impl Element for Friction {
         L::splat(0.5) * c[K] * dx * dx
     }
 
+    #[inline(always)]
+    fn holding_n<L: Lane>(c: &Coeffs<L>) -> L {
+        holding_n(c)
+    }
+
     /// Inside the switching band `|Δv| <= v0` the friction is a damper of `μ_s N / v0` (the stiff
     /// term of the model, seed eq. 4.4); outside it the slope of the Stribeck fall is left out
     /// (it is negative, and an implicit method's matrix keeps its definiteness without it).
@@ -117,15 +122,9 @@ fn coefficient_n<L: Lane>(c: &Coeffs<L>, dv: L) -> L {
     c[CAPACITY] + c[EXTRA] / (L::splat(1.0) + u * u)
 }
 
-/// The kinetic friction capacity `μN` of a contact's coefficients (N).
-#[inline(always)]
-pub fn capacity_n<L: Lane>(c: &Coeffs<L>) -> L {
-    c[CAPACITY]
-}
-
 /// What the contact holds a lading with at rest (N): `μ_s N` (`μN` without a static coefficient).
 #[inline(always)]
-pub fn holding_n<L: Lane>(c: &Coeffs<L>) -> L {
+fn holding_n<L: Lane>(c: &Coeffs<L>) -> L {
     c[CAPACITY] + c[EXTRA]
 }
 

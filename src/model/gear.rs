@@ -45,6 +45,46 @@ pub struct GearLaw<L> {
     pub inv_switching_speed_s_per_m: L,
 }
 
+impl<L: Copy> GearLaw<L> {
+    /// The law with every value mapped by `f`.
+    pub fn map<M: Copy>(&self, f: impl Fn(L) -> M) -> GearLaw<M> {
+        GearLaw {
+            inv_travel_ref_per_m: f(self.inv_travel_ref_per_m),
+            load_n: self.load_n.map(&f),
+            unload_n: self.unload_n.map(&f),
+            load_end_slope_n: f(self.load_end_slope_n),
+            unload_end_slope_n: f(self.unload_end_slope_n),
+            solid_travel_m: f(self.solid_travel_m),
+            solid_stiffness_n_per_m: f(self.solid_stiffness_n_per_m),
+            inv_switching_speed_s_per_m: f(self.inv_switching_speed_s_per_m),
+        }
+    }
+
+    /// Each value, in one fixed order, paired with `o`'s: the law's one field list for packing,
+    /// selecting and mapping lanes (with [`GearLaw::map`]).
+    pub fn pairs<M: Copy>(&mut self, o: &GearLaw<M>, f: &mut impl FnMut(&mut L, M)) {
+        f(&mut self.inv_travel_ref_per_m, o.inv_travel_ref_per_m);
+        for (v, &x) in self.load_n.iter_mut().zip(&o.load_n).chain(self.unload_n.iter_mut().zip(&o.unload_n)) {
+            f(v, x);
+        }
+        f(&mut self.load_end_slope_n, o.load_end_slope_n);
+        f(&mut self.unload_end_slope_n, o.unload_end_slope_n);
+        f(&mut self.solid_travel_m, o.solid_travel_m);
+        f(&mut self.solid_stiffness_n_per_m, o.solid_stiffness_n_per_m);
+        f(&mut self.inv_switching_speed_s_per_m, o.inv_switching_speed_s_per_m);
+    }
+}
+
+impl<L: Lane> GearLaw<L> {
+    /// `self` in the lanes of `mask`, `other` elsewhere, value by value.
+    #[inline(always)]
+    pub fn select(&self, mask: L::Mask, other: &GearLaw<L>) -> GearLaw<L> {
+        let mut out = *other;
+        out.pairs(self, &mut |o, a| *o = L::select(mask, a, *o));
+        out
+    }
+}
+
 /// `Σ c_j ξ^j` for the degree-8 branch polynomial, by Estrin's scheme: the same value as
 /// Horner's rule up to rounding, but a dependency chain of about 7 operations instead of 16,
 /// which matters because the gear force sits on the critical path of every RK4 stage.

@@ -13,7 +13,6 @@
 //! while `|Δv| <= v_g`, seed eq. 3.2 regularised). Pure: no IO, no allocation.
 
 use super::brake::brake_damping;
-use super::coupling::coupling_partials;
 use super::lane::Lane;
 use super::system::{Params, Topology};
 
@@ -33,7 +32,7 @@ pub fn slope_bodies(topo: &Topology, i: usize) -> (usize, usize) {
 /// Writes the slopes of every element and, after them, of every coupling into `stiffness` and
 /// `damping` (each `n_elements + n_couplings` long), and each car's brake damping to the track
 /// into `brake_n_s_per_m` (0 for a car without brakes). A coupling's stiffness is per metre of
-/// `x_k − x_{k+1}`, half the slope per metre of one gear's travel (eq. 4.2).
+/// `x_k − x_{k+1}` (for the AAR coupler half the slope per metre of one gear's travel, eq. 4.2).
 #[inline(always)]
 pub fn force_slopes<L: Lane>(
     topo: &Topology,
@@ -53,7 +52,7 @@ pub fn force_slopes<L: Lane>(
     }
     let g = topo.n_elements();
     for k in 0..topo.n_couplings() {
-        let (kk, cc) = coupling_partials(&p.couplings[k], pos[k] - pos[k + 1], vel[k] - vel[k + 1]);
+        let (kk, cc) = topo.couplings[k].partials(&p.couplings[k], pos[k] - pos[k + 1], vel[k] - vel[k + 1]);
         stiffness[g + k] = kk;
         damping[g + k] = cc;
     }

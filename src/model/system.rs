@@ -6,12 +6,14 @@
 //! along +x (`0 … n_cars − 1`; the striking group first, moving +x into the rest), then the
 //! ladings `n_cars, n_cars + 1, …` in study-file order. The seed's two-car line is car 0 (the
 //! striking car) and car 1 (the struck car), ladings from 2. The state vector is
-//! `[x_0 … x_{n−1}, v_0 … v_{n−1}, W_gear, W_friction, W_damping, W_brake]`, the last four being
-//! the work absorbed by the draft gears, dissipated by friction, by dampers and by the brakes,
-//! integrated alongside the motion so that the energy balance closes to the method's accuracy.
+//! `[x_0 … x_{n−1}, v_0 … v_{n−1}, W_gear, W_friction, W_damping, W_brake, z_0 …]`: the four
+//! works being the work absorbed by the couplings, dissipated by friction, by dampers and by the
+//! brakes, integrated alongside the motion so that the energy balance closes to the method's
+//! accuracy, and `z` the couplings' internal states (a cushioning unit's stroke), coupling by
+//! coupling.
 //!
 //! Forces (positive along +x):
-//! - each coupling `k` between cars `k` and `k + 1` ([`super::coupling`]): `F_k(s, ṡ)` with
+//! - each coupling `k` between cars `k` and `k + 1`, of its kind ([`super::coupling`]): `F_k(s, ṡ, z)` with
 //!   `s = x_k − x_{k+1}`, `−F_k` on car `k` and `+F_k` on car `k + 1` (eqs. 3.1, 3.3, 4.1 with the
 //!   travel of eq. 4.2 and the closing speed of eq. 4.3);
 //! - each element between an anchor `a` and a body `b` (a lading's friction contact with its
@@ -23,18 +25,11 @@
 
 use super::brake;
 pub use super::coupling::Coupler;
-use super::coupling::{coupling_force, Coupling};
+use super::coupling::{Coupling, CouplingKind};
 use super::element::Coeffs;
 use super::gear_surface::GearSurface;
 use super::lane::Lane;
 use super::slot::Slot;
-
-/// Index of the striking car of the seed's two-car line.
-pub const STRIKING_CAR: usize = 0;
-/// Index of the struck car of the seed's two-car line.
-pub const STRUCK_CAR: usize = 1;
-/// Index of the first lading of the seed's two-car line (in general `n_cars`).
-pub const FIRST_LADING: usize = 2;
 
 /// The shape of the system, shared by every case of a batch.
 #[derive(Debug, Clone, PartialEq)]
@@ -49,6 +44,10 @@ pub struct Topology {
     /// The impact coupling: between car `impact` (the front of the striking group) and
     /// `impact + 1` (the first struck car).
     pub impact: usize,
+    /// Each coupling's kind, in line order (all `aar` unless [`Topology::with_couplings`]).
+    pub couplings: Vec<CouplingKind>,
+    /// Where each coupling's internal states start in the state vector.
+    pub state_offset: Vec<usize>,
     /// Whether each car has brakes.
     pub braked: Vec<bool>,
     /// Whether the outputs name every coupling and the brakes' work (a line given car by car,
@@ -64,7 +63,7 @@ pub struct Topology {
     pub solve_last: Vec<usize>,
 }
 
-/// The state layout `[x_0 … x_{n−1}, v_0 … v_{n−1}, W_gear, W_friction, W_damping, W_brake]`.
+/// The state layout `[x_0 … x_{n−1}, v_0 … v_{n−1}, W_gear, W_friction, W_damping, W_brake, z …]`.
 impl Topology {
     /// A line of `cars` (names, along +x) with the impact after car `impact`, brakes where
     /// `braked`, ladings on `support` and `elements`.
@@ -103,11 +102,14 @@ impl Topology {
             }
         }
         let per_coupling_outputs = nc > 2 || braked.iter().any(|&b| b);
+        let n_bodies = nc + support.len();
         Topology {
             support,
             elements,
             cars,
             impact,
+            couplings: vec![CouplingKind::Aar; nc - 1],
+            state_offset: vec![2 * n_bodies + 4; nc - 1],
             braked,
             per_coupling_outputs,
             lading_car,
@@ -115,6 +117,40 @@ impl Topology {
             solve_first,
             solve_last,
         }
+    }
+
+    /// The topology with coupling `k` of kind `kinds[k]` (one per coupling, in line order).
+    pub fn with_couplings(mut self, kinds: Vec<CouplingKind>) -> Self {
+        assert_eq!(kinds.len(), self.n_couplings(), "one kind per coupling");
+        let mut at = 2 * self.n_bodies() + 4;
+        self.state_offset = kinds
+            .iter()
+            .map(|k| {
+                let here = at;
+                at += k.states();
+                here
+            })
+            .collect();
+        self.couplings = kinds;
+        self
+    }
+
+    /// The internal states of coupling `k` in `y`.
+    #[inline(always)]
+    pub fn states_of<'a, L>(&self, k: usize, y: &'a [L]) -> &'a [L] {
+        let at = self.state_offset[k];
+        &y[at..at + self.couplings[k].states()]
+    }
+
+    /// The number of internal states of every coupling.
+    #[inline(always)]
+    pub fn n_states(&self) -> usize {
+        self.couplings.iter().map(|k| k.states()).sum()
+    }
+
+    /// Whether the adaptive method can integrate every coupling.
+    pub fn implicit(&self) -> bool {
+        self.couplings.iter().all(|k| k.implicit())
     }
 
     /// The seed's line: a striking car (0) into one struck car (1), no brakes.
@@ -163,6 +199,12 @@ impl Topology {
     pub fn any_braked(&self) -> bool {
         self.braked.iter().any(|&b| b)
     }
+    /// The element that is lading `j`'s contact with its support (the first `n_ladings`
+    /// elements are the contacts, in lading order).
+    #[inline(always)]
+    pub fn contact(&self, j: usize) -> usize {
+        j
+    }
     #[inline(always)]
     pub fn n_ladings(&self) -> usize {
         self.support.len()
@@ -178,7 +220,7 @@ impl Topology {
     /// Length of the state vector.
     #[inline(always)]
     pub fn state_len(&self) -> usize {
-        2 * self.n_bodies() + 4
+        2 * self.n_bodies() + 4 + self.n_states()
     }
     /// Index of body `b`'s displacement in the state.
     #[inline(always)]
@@ -232,7 +274,7 @@ pub struct Params<L: Copy> {
     pub inv_mass_per_kg: Vec<L>,
     /// Each element's coefficients, in [`Topology::elements`] order.
     pub elements: Vec<Coeffs<L>>,
-    /// Each coupling's law, slack and state, in line order.
+    /// Each coupling's law, slack, state and coefficients, in line order.
     pub couplings: Vec<Coupling<L>>,
     /// Each car's brake coefficients (read only for braked cars).
     pub brakes: Vec<[L; brake::COEFFS]>,
@@ -264,7 +306,13 @@ pub fn derivatives<L: Lane>(
 
     let mut gear_power = zero;
     for k in 0..topo.n_couplings() {
-        let c = coupling_force(&p.couplings[k], pos[k] - pos[k + 1], vel[k] - vel[k + 1]);
+        let kind = topo.couplings[k];
+        let at = topo.state_offset[k] - 2 * nb;
+        let z = &y[2 * nb + at..2 * nb + at + kind.states()];
+        let c = kind.force(&p.couplings[k], pos[k] - pos[k + 1], vel[k] - vel[k + 1], z);
+        if kind.states() > 0 {
+            kind.rates(&p.couplings[k], &c, z, &mut dwork[at..at + kind.states()]);
+        }
         force[k] = force[k] - c.force_n;
         force[k + 1] = force[k + 1] + c.force_n;
         let power = c.force_n * c.closing_speed_m_s;
@@ -316,4 +364,43 @@ pub fn mechanical_energy<L: Lane>(topo: &Topology, p: &Params<L>, y: &[L]) -> L 
         e = e + slot.kind.energy(&p.elements[k], y[topo.x(slot.anchor)] - y[topo.x(slot.body)]);
     }
     e
+}
+
+/// At the start of a step on `y`, in the `running` lanes: each coupling's discrete state by its
+/// kind (latching, loop picking; `extrapolated` set where a loop speed lies outside the tested
+/// loops). Returns whether a law changed in some lane (the step's first evaluation must then be
+/// done again).
+#[inline(always)]
+pub fn start_step<L: Lane>(
+    topo: &Topology,
+    p: &mut Params<L>,
+    y: &[L],
+    running: L::Mask,
+    extrapolated: &mut L,
+) -> bool {
+    let mut changed = false;
+    for k in 0..topo.n_couplings() {
+        let s = y[topo.x(k)] - y[topo.x(k + 1)];
+        let ds = y[topo.v(k)] - y[topo.v(k + 1)];
+        changed |= topo.couplings[k].start_step(&mut p.couplings[k], &p.surface, s, ds, running, extrapolated);
+    }
+    changed
+}
+
+/// Whether every coupling is at rest by its kind, given its quantities `couplers` of `y`.
+#[inline(always)]
+pub fn couplings_at_rest<L: Lane>(
+    topo: &Topology,
+    p: &Params<L>,
+    y: &[L],
+    couplers: &[Coupler<L>],
+    rest_speed_m_s: L,
+) -> L::Mask {
+    let zero = L::splat(0.0);
+    let mut at_rest = zero.le(zero);
+    for (k, q) in couplers.iter().enumerate() {
+        let z = topo.states_of(k, y);
+        at_rest = L::and(at_rest, topo.couplings[k].at_rest(&p.couplings[k], q, z, rest_speed_m_s));
+    }
+    at_rest
 }

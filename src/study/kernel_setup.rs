@@ -5,8 +5,10 @@
 //! `striking_car` (0) into `struck_car` (1); a line given car by car keeps its order. The impact
 //! coupling's loop is the impact speed's (or `draft_gear.loop_speed_kmh`), picked here; every
 //! other coupling picks its own when its gears first load (`crate::model::coupling`), from the
-//! fit's surface with the same law options. Cars within a group start at their group's speed,
-//! their couplings latched in mode `latching`, bunched (`s = 0`) or stretched (`s = −slack`).
+//! fit's surface with the same law options. Each coupling is built by its kind
+//! (`model::coupling`) from its parameters. Cars within a group start at their group's speed,
+//! their couplings latched in mode `latching`, bunched (`s = 0`, or where a screw coupling's
+//! pretension balances its buffers) or stretched (`s = −slack`).
 //!
 //! Elements become kernel slots here (top-over lashings, which act through the normal forces,
 //! become none); each element's coefficients come from its kind's own `coefficients`, with the
@@ -17,7 +19,7 @@ use crate::error::InputError;
 use crate::fit::{GearFit, LawOptions};
 use crate::kernel::{Control, Setup};
 use crate::model::brake;
-use crate::model::coupling::Coupling;
+use crate::model::coupling::{Build, Coupling, CouplingKind};
 use crate::model::element::{Attach, Context};
 use crate::model::gear::GearLaw;
 use crate::model::gear_surface::GearSurface;
@@ -70,8 +72,10 @@ pub fn topology(study: &Study) -> Topology {
             })
             .collect(),
     );
-    topo.per_coupling_outputs |= !study.cars.is_empty() || study.coupler.latching;
-    topo
+    let kinds: Vec<CouplingKind> = (0..topo.n_couplings()).map(|k| study.coupling_kind(k)).collect();
+    topo.per_coupling_outputs |=
+        !study.cars.is_empty() || study.coupler.latching || kinds.iter().any(|&k| k != CouplingKind::Aar);
+    topo.with_couplings(kinds)
 }
 
 /// Each car's mass (kg), speed before impact (m/s) and brake force (N, 0: none), in line order.
@@ -92,18 +96,12 @@ fn slack_m(study: &Study, k: usize) -> f64 {
     study.couplings.iter().find(|c| c.after == k).and_then(|c| c.slack_m).unwrap_or(study.coupler.slack_m)
 }
 
-/// Coupling `k` of `study`, the impact coupling's loop `law` (the others pick theirs at onset).
+/// Coupling `k` of `study` by its kind, the impact coupling's loop `law` (the others pick theirs
+/// at onset).
 fn coupling(study: &Study, k: usize, law: &GearLaw<f64>) -> Coupling<f64> {
-    let latching = if study.coupler.latching { 1.0 } else { 0.0 };
-    let impact = k == study.impact;
-    Coupling {
-        law: *law,
-        slack_m: slack_m(study, k),
-        // Cars coupled before the impact are coupled: latched in mode `latching`.
-        latched: if impact { 0.0 } else { latching },
-        latching,
-        loaded: if impact { 1.0 } else { 0.0 },
-    }
+    let build =
+        Build { gear: law, slack_m: slack_m(study, k), latching: study.coupler.latching, impact: k == study.impact };
+    study.coupling_kind(k).coupling(&study.coupling_si(k), &build)
 }
 
 /// Builds the case of `study` with draft-gear fit `fit`.
@@ -192,14 +190,22 @@ fn build(study: &Study, fit: &GearFit, topology: &Arc<Topology>, surface: &GearS
     for j in 0..topology.n_ladings() {
         y0[topology.v(nc + j)] = line[study.lading_car(j)].1;
     }
-    if study.coupler.stretched {
-        // Within each group, every coupling opened by its slack (`x_k − x_{k+1} = −slack`),
-        // counted away from the impact coupling, which starts at contact.
+    // Where each coupling within a group starts: opened by its slack when stretched, else where
+    // its kind rests when coupled (bunched, or a screw coupling's pretension balanced).
+    let start_m: Vec<f64> = (0..nc - 1)
+        .map(|k| match k == study.impact {
+            true => 0.0,
+            false if study.coupler.stretched => -slack_m(study, k),
+            false => topology.couplings[k].coupled_closing_m(&params.couplings[k]),
+        })
+        .collect();
+    if start_m.iter().any(|&s| s != 0.0) {
+        // Counted away from the impact coupling, which starts at contact (`s = x_k − x_{k+1}`).
         for k in study.impact + 1..nc - 1 {
-            y0[topology.x(k + 1)] = y0[topology.x(k)] + slack_m(study, k);
+            y0[topology.x(k + 1)] = y0[topology.x(k)] - start_m[k];
         }
         for k in (0..study.impact).rev() {
-            y0[topology.x(k)] = y0[topology.x(k + 1)] - slack_m(study, k);
+            y0[topology.x(k)] = y0[topology.x(k + 1)] + start_m[k];
         }
         for j in 0..topology.n_ladings() {
             y0[topology.x(nc + j)] = y0[topology.x(study.lading_car(j))];

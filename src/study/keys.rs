@@ -502,7 +502,7 @@ mod tests {
                         ParamId::Key { row, index } => {
                             matches!(KEYS[row].field, Field::Optional { get, .. } if get(&base, index).is_none())
                         }
-                        ParamId::Element { .. } => false,
+                        ParamId::Element { .. } | ParamId::Coupling { .. } => false,
                     };
                     if p.name == name {
                         assert!((q.value - new).abs() <= 1e-12 * new.abs(), "{name}: set {new}, reads {}", q.value);

@@ -14,6 +14,7 @@ use super::keys;
 use super::reader::{name_problem, Reader};
 use super::{CouplingInput, LineCar, Study};
 use crate::error::InputError;
+use crate::model::coupling::CouplingKind;
 use toml::{Table, Value};
 
 /// The sections of a line given car by car, and of the couplers.
@@ -117,9 +118,11 @@ pub fn read_couplers(root: &Reader, study: &mut Study, line: bool) -> Result<(),
         }
     };
     keys::read(&t, keys::COUPLER, study, 0)?;
-    t.finish(&keys::known(keys::COUPLER, &["mode", "slack_start"]))?;
+    study.coupler.kind = read_kind(&t)?.unwrap_or_default();
+    study.coupler.values = study.coupler.kind.params().iter().map(|spec| t.param(spec)).collect::<Result<_, _>>()?;
+    t.finish(&known_keys(keys::COUPLER, &["mode", "slack_start", "kind"], study.coupler.kind))?;
     let Some(couplings) = root.table("coupling")? else {
-        return Ok(());
+        return check_kinds(&t, None, study);
     };
     for (name, value) in couplings.entries() {
         let c = couplings.named_table(name, value)?;
@@ -136,9 +139,87 @@ pub fn read_couplers(root: &Reader, study: &mut Study, line: bool) -> Result<(),
             return Err(c.bad("between", &v, "names a coupling another [coupling] table already sets"));
         }
         let i = study.couplings.len();
-        study.couplings.push(CouplingInput { name: name.clone(), after, slack_m: None });
+        let kind = read_kind(&c)?;
+        let effective = kind.unwrap_or(study.coupler.kind);
+        // Only the keys the table gives: the others are the coupler's (same kind) or defaults.
+        let values = effective
+            .params()
+            .iter()
+            .map(|spec| if c.raw(spec.key).is_some() { c.param(spec) } else { Ok(None) })
+            .collect::<Result<_, _>>()?;
+        study.couplings.push(CouplingInput { name: name.clone(), after, slack_m: None, kind, values });
         keys::read(&c, keys::COUPLING, study, i)?;
-        c.finish(&keys::known(keys::COUPLING, &["between"]))?;
+        c.finish(&known_keys(keys::COUPLING, &["between", "kind"], effective))?;
+        check_kinds(&c, Some(after), study)?;
+    }
+    check_kinds(&t, None, study)
+}
+
+/// The `kind` of a `[coupler]` or `[coupling.NAME]` table, if given.
+fn read_kind(t: &Reader) -> Result<Option<CouplingKind>, InputError> {
+    let Some(name) = t.string("kind")? else {
+        return Ok(None);
+    };
+    CouplingKind::from_name(name).map(Some).ok_or_else(|| {
+        let kinds: Vec<String> = CouplingKind::ALL.iter().map(|k| format!("\"{}\"", k.name())).collect();
+        t.bad("kind", &Value::String(name.into()), &format!("must be one of {}", kinds.join(", ")))
+    })
+}
+
+/// The keys of a coupler or coupling table: its text keys, its rows and its kind's parameters.
+fn known_keys(section: keys::Section, text: &[&'static str], kind: CouplingKind) -> Vec<&'static str> {
+    let mut known = keys::known(section, text);
+    known.extend(kind.params().iter().map(|p| p.key));
+    known
+}
+
+/// Checks the couplings table `t` sets (coupling `after`, or every coupling that takes the
+/// coupler's values when `after` is `None`): each kind's own rule over its values, and a
+/// tightened screw coupling without slack.
+fn check_kinds(t: &Reader, after: Option<usize>, study: &Study) -> Result<(), InputError> {
+    let n = study.n_cars() - 1;
+    for k in (0..n).filter(|&k| after.is_none_or(|a| a == k)) {
+        let own =
+            study.couplings.iter().any(|c| c.after == k && (c.kind.is_some() || c.values.iter().any(Option::is_some)));
+        if after.is_none() && own {
+            continue;
+        }
+        let kind = study.coupling_kind(k);
+        let si = study.coupling_si(k);
+        let bad = |key: &str, reason: &str| {
+            let v = t.raw(key).cloned().unwrap_or(Value::String("(default)".into()));
+            t.bad(key, &v, reason)
+        };
+        kind.check(&si).map_err(|(key, reason)| bad(key, reason))?;
+        let coupled = k != study.impact;
+        if let Some(reason) = kind.check_slack(&si, slack_of(study, k)).filter(|_| coupled) {
+            return Err(bad(reason.0, reason.1));
+        }
     }
     Ok(())
+}
+
+/// The slack of coupling `k` (m).
+fn slack_of(study: &Study, k: usize) -> f64 {
+    study.couplings.iter().find(|c| c.after == k).and_then(|c| c.slack_m).unwrap_or(study.coupler.slack_m)
+}
+
+/// Refuses the adaptive method (`[solver]` table `t`) for a line with a coupling kind it cannot
+/// integrate (a cushioning unit's stroke).
+pub fn check_method(t: &Reader, study: &Study) -> Result<(), InputError> {
+    if study.solver.method != crate::kernel::Method::Adaptive {
+        return Ok(());
+    }
+    let n = study.n_cars() - 1;
+    match (0..n).map(|k| study.coupling_kind(k)).find(|k| !k.implicit()) {
+        None => Ok(()),
+        Some(kind) => Err(t.bad(
+            "method",
+            &Value::String("adaptive".into()),
+            &format!(
+                "the adaptive method cannot integrate a `{}` coupling (its internal state): use \"rk4\"",
+                kind.name()
+            ),
+        )),
+    }
 }

@@ -31,6 +31,7 @@ pub use parse::{apply_override, load_study, parse_study};
 
 use crate::fit::GearLoops;
 
+use crate::model::coupling::CouplingKind;
 use crate::model::element::Attach;
 use crate::model::Kind;
 
@@ -65,6 +66,11 @@ pub struct CouplerInput {
     /// `slack_start = "stretched"` (true: couplings within a group start at `s = −slack`) or
     /// `"bunched"` (`s = 0`).
     pub stretched: bool,
+    /// `kind = "aar" | "cushioning" | "buffers"`: every coupling's unless its own table says.
+    pub kind: CouplingKind,
+    /// The kind's parameters, in its table's order and its file units (every one given or
+    /// defaulted).
+    pub values: Vec<Option<f64>>,
 }
 
 /// One coupling whose slack differs (`[coupling.NAME]`, `between = [A, B]`).
@@ -75,6 +81,11 @@ pub struct CouplingInput {
     pub after: usize,
     /// Its slack (m); `None`: the coupler's.
     pub slack_m: Option<f64>,
+    /// Its kind; `None`: the coupler's.
+    pub kind: Option<CouplingKind>,
+    /// Its own values of its kind's parameters (file units; `None`: the coupler's if the kind is
+    /// the coupler's, else the default).
+    pub values: Vec<Option<f64>>,
 }
 
 /// A lading standing on a car or on another lading. Its contact with the support is
@@ -278,6 +289,28 @@ impl Study {
             self.striking_car = Car { mass_kg: ma, speed_m_s: va };
             self.struck_car = Car { mass_kg: mb, speed_m_s: vb };
         }
+    }
+
+    /// The kind of coupling `k` (between car `k` and car `k + 1`).
+    pub fn coupling_kind(&self, k: usize) -> CouplingKind {
+        self.couplings.iter().find(|c| c.after == k).and_then(|c| c.kind).unwrap_or(self.coupler.kind)
+    }
+
+    /// The SI values of coupling `k`'s kind parameters: its own, else the coupler's (same
+    /// kind), else the default.
+    pub fn coupling_si(&self, k: usize) -> Vec<f64> {
+        let kind = self.coupling_kind(k);
+        let own = self.couplings.iter().find(|c| c.after == k);
+        let inherit = kind == self.coupler.kind;
+        kind.params()
+            .iter()
+            .enumerate()
+            .map(|(i, spec)| {
+                let mine = own.and_then(|c| c.values.get(i).copied().flatten());
+                let shared = if inherit { self.coupler.values.get(i).copied().flatten() } else { None };
+                mine.or(shared).or(spec.default).map_or(f64::INFINITY, |v| v * spec.to_si)
+            })
+            .collect()
     }
 
     /// The car lading `j` ultimately stands on.

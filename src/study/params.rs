@@ -17,6 +17,9 @@ pub enum ParamId {
     Key { row: usize, index: usize },
     /// Parameter `param` (index into its kind's table) of element `element`.
     Element { element: usize, param: usize },
+    /// Parameter `param` of a coupling kind's table, in `[coupler]` (`table` 0) or in
+    /// `[coupling.NAME]` (`table` = its index + 1).
+    Coupling { table: usize, param: usize },
 }
 
 /// Names a key by its row's section and key, not its row number, so that the study's digest
@@ -29,6 +32,7 @@ impl std::fmt::Debug for ParamId {
                 write!(f, "Key({}.{}, {index})", k.section.name(), k.key)
             }
             ParamId::Element { element, param } => write!(f, "Element {{ element: {element}, param: {param} }}"),
+            ParamId::Coupling { table, param } => write!(f, "Coupling {{ table: {table}, param: {param} }}"),
         }
     }
 }
@@ -48,6 +52,23 @@ impl Study {
         match id {
             ParamId::Key { row, .. } => KEYS[row].range,
             ParamId::Element { element, param } => self.elements[element].kind.params()[param].range,
+            ParamId::Coupling { table, param } => self.coupling_table_kind(table).params()[param].range,
+        }
+    }
+
+    /// The kind whose parameters coupling table `table` holds (0: `[coupler]`).
+    fn coupling_table_kind(&self, table: usize) -> crate::model::coupling::CouplingKind {
+        match table {
+            0 => self.coupler.kind,
+            t => self.couplings[t - 1].kind.unwrap_or(self.coupler.kind),
+        }
+    }
+
+    /// The values of coupling table `table` (0: `[coupler]`).
+    fn coupling_values(&mut self, table: usize) -> &mut Vec<Option<f64>> {
+        match table {
+            0 => &mut self.coupler.values,
+            t => &mut self.couplings[t - 1].values,
         }
     }
 
@@ -70,14 +91,31 @@ impl Study {
                 }
             }
         };
+        let coupling = |v: &mut Vec<Param>, table: usize, prefix: &str| {
+            let values = if table == 0 { &self.coupler.values } else { &self.couplings[table - 1].values };
+            for (param, (spec, value)) in self.coupling_table_kind(table).params().iter().zip(values).enumerate() {
+                if let Some(value) = value {
+                    let name = format!("{prefix}.{}", spec.key);
+                    v.push(Param { name, id: ParamId::Coupling { table, param }, unit: spec.unit, value: *value });
+                }
+            }
+        };
         for section in keys::sections() {
             match section {
-                Section::Table(name) => keys_of(&mut v, section, 0, name),
+                Section::Table(name) => {
+                    keys_of(&mut v, section, 0, name);
+                    if section == keys::COUPLER {
+                        coupling(&mut v, 0, name);
+                    }
+                }
                 Section::Each(group) => {
                     for (index, name) in keys::instances(self, group).into_iter().enumerate() {
                         keys_of(&mut v, section, index, &format!("{group}.{name}"));
                         if section == keys::LADING {
                             element(&mut v, index);
+                        }
+                        if section == keys::COUPLING {
+                            coupling(&mut v, index + 1, &format!("{group}.{name}"));
                         }
                     }
                 }
@@ -117,6 +155,13 @@ impl Study {
                     return Err(range.describe());
                 }
                 self.elements[element].values[param] = Some(value);
+            }
+            ParamId::Coupling { table, param } => {
+                let range = self.range(id);
+                if !range.contains(value) {
+                    return Err(range.describe());
+                }
+                self.coupling_values(table)[param] = Some(value);
             }
         }
         Ok(())

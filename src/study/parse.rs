@@ -101,7 +101,13 @@ fn blank(file: &str) -> Study {
         struck_car: car,
         cars: Vec::new(),
         impact: 0,
-        coupler: CouplerInput { latching: false, slack_m: f64::NAN, stretched: false },
+        coupler: CouplerInput {
+            latching: false,
+            slack_m: f64::NAN,
+            stretched: false,
+            kind: Default::default(),
+            values: Vec::new(),
+        },
         couplings: Vec::new(),
         ladings: Vec::new(),
         elements: Vec::new(),
@@ -185,6 +191,7 @@ fn read_root(root: &Reader, dir: &Path) -> Result<Study, InputError> {
     let empty = Table::new();
     let solver = root.table("solver")?.unwrap_or_else(|| root.empty_table("solver", &empty));
     read_solver(&solver, &mut study)?;
+    line::check_method(&solver, &study)?;
     let gear = root.table("draft_gear")?.ok_or_else(|| root.missing("draft_gear"))?;
     read_gear(&gear, dir, &mut study)?;
     let known: Vec<&str> = KNOWN.iter().chain(&line::SECTIONS).copied().collect();

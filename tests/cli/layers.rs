@@ -259,3 +259,46 @@ fn the_architecture_table_is_the_tree() {
     }
     assert!(bad.is_empty(), "docs/architecture.md: {}", bad.join("; "));
 }
+
+/// `kernel/` reaches every element and coupling through their interfaces (issue 29): no path
+/// into a kind's file (`crate::model::friction`, `crate::model::coupling::aar`) and no variant of
+/// either kind enum (`Kind::Friction`, `CouplingKind::Cushioning`) in its code.
+#[test]
+fn the_kernel_names_no_element_or_coupling_kind() {
+    use railimpact::model::coupling::CouplingKind;
+    use railimpact::model::Kind;
+    let element_files: Vec<String> = Kind::ALL.iter().map(|k| k.name().to_string()).collect();
+    // Each kind's file is named as its `kind = "..."` (checked: the file exists).
+    let coupling_files: Vec<&str> = CouplingKind::ALL.iter().map(|k| k.name()).collect();
+    for f in &coupling_files {
+        assert!(src().join(format!("model/coupling/{f}.rs")).is_file(), "no file for coupling kind {f}");
+    }
+    let variants: Vec<String> = Kind::ALL
+        .iter()
+        .map(|k| format!("Kind::{k:?}"))
+        .chain(CouplingKind::ALL.iter().map(|k| format!("CouplingKind::{k:?}")))
+        .collect();
+    let mut files = Vec::new();
+    rust_files(&src().join("kernel"), &mut files);
+    assert!(files.len() > 5, "kernel files: {files:?}");
+    let mut named = Vec::new();
+    for f in &files {
+        let text = code(f);
+        for p in paths_after(&text, "crate::model::") {
+            let hit = match p.as_slice() {
+                [file, ..] if element_files.contains(file) => true,
+                [c, file, ..] if c == "coupling" && coupling_files.contains(&file.as_str()) => true,
+                _ => false,
+            };
+            if hit {
+                named.push(format!("{}: crate::model::{}", f.display(), p.join("::")));
+            }
+        }
+        for v in &variants {
+            if text.contains(v.as_str()) {
+                named.push(format!("{}: {v}", f.display()));
+            }
+        }
+    }
+    assert!(named.is_empty(), "the kernel names kinds: {named:?}");
+}

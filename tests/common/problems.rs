@@ -9,7 +9,7 @@
 #![allow(dead_code)]
 
 use railimpact::kernel::{simulate_with, CaseOutputs, Control, NoObserver, Observer, Setup};
-use railimpact::model::coupling::Coupling;
+use railimpact::model::coupling::{Coupling, COUPLING_COEFFS};
 use railimpact::model::element::{Output, COEFFS};
 use railimpact::model::gear::{GearLaw, GEAR_COEFFS};
 use railimpact::model::gear_surface::GearSurface;
@@ -99,6 +99,7 @@ pub fn line(mass_kg: &[f64], impact: usize, gear: GearLaw<f64>, slack_m: f64, la
             latched: if k == impact { 0.0 } else { l },
             latching: l,
             loaded: if k == impact { 1.0 } else { 0.0 },
+            coeffs: [0.0; COUPLING_COEFFS],
         })
         .collect();
     let p = Params {

@@ -8,6 +8,7 @@ mod common;
 mod adaptive;
 mod cars;
 mod closed_form;
+mod couplings;
 mod gear_fit;
 mod lockstep;
 mod paper_findings;
