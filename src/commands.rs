@@ -335,7 +335,7 @@ pub fn simulate(path: &Path, set: &[String], trace: Option<&Path>, json: bool) -
     out!(
         "impact speed {:.3} km/h; draft-gear loop at {:.3} km/h (tested {:.1}-{:.1} km/h); \
          fit residual <= {:.4} % of loop peak force",
-        (study.striking_car.speed_m_s - study.struck_car.speed_m_s) / KMH,
+        study.closing_speed_m_s() / KMH,
         s.loop_speed_m_s / KMH,
         fit.speed_min_m_s / KMH,
         fit.speed_max_m_s / KMH,

@@ -59,7 +59,7 @@ fn variant(study: &Study, loops: GearLoops, rule: SpeedRule, speed_kmh: f64) -> 
     let mut s = study.clone();
     s.draft_gear.loops = loops;
     s.draft_gear.law.rule = rule;
-    s.striking_car.speed_m_s = speed_kmh * KMH;
+    s.set_impact_speed_m_s(speed_kmh * KMH);
     s.draft_gear.loop_speed_m_s = Some(speed_kmh * KMH);
     s
 }

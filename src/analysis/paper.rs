@@ -58,7 +58,7 @@ pub fn load_cases(studies_dir: &Path) -> Result<Vec<PaperCase>> {
             let mut study = load_study(&path, &[])?;
             // The seed's method, whatever the file says: the paper is RK4 at its fixed step.
             study.solver.method = crate::kernel::Method::Rk4;
-            let double_stack = study.cars.is_empty()
+            let double_stack = !study.car_by_car
                 && study.ladings.len() == 2
                 && study.ladings[0].support == 1
                 && study.ladings[1].support == 2;
@@ -78,7 +78,7 @@ pub fn load_cases(studies_dir: &Path) -> Result<Vec<PaperCase>> {
 /// A paper case at impact speed `v_kmh`, with the draft-gear loop tested at that speed.
 fn at_speed(study: &Study, v_kmh: f64) -> Study {
     let mut s = study.clone();
-    s.striking_car.speed_m_s = v_kmh * KMH;
+    s.set_impact_speed_m_s(v_kmh * KMH);
     s.draft_gear.loop_speed_m_s = Some(v_kmh * KMH);
     s
 }

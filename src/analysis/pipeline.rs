@@ -61,7 +61,7 @@ pub fn evaluate_studies(
                 || study.clone(),
                 |s, i| {
                     case(s, i);
-                    (s.striking_car.speed_m_s - s.struck_car.speed_m_s) / KMH
+                    s.closing_speed_m_s() / KMH
                 },
             )
             .collect()

@@ -41,7 +41,7 @@ pub struct Bodies {
 impl Bodies {
     /// The bodies of `study` so far, with `ladings` named.
     pub fn of(study: &super::Study, ladings: &[&str]) -> Self {
-        let cars = if study.cars.is_empty() {
+        let cars = if !study.car_by_car {
             vec![("struck_car".to_string(), 1)]
         } else {
             study.cars.iter().enumerate().map(|(c, car)| (car.name.clone(), c)).collect()

@@ -46,11 +46,8 @@ fn acting(study: &Study) -> Vec<usize> {
 
 /// The shape of `study`'s system, the same for every case of it.
 pub fn topology(study: &Study) -> Topology {
-    let (names, braked): (Vec<String>, Vec<bool>) = if study.cars.is_empty() {
-        (vec!["striking_car".into(), "struck_car".into()], vec![false; 2])
-    } else {
-        study.cars.iter().map(|c| (c.name.clone(), c.brake_force_n.is_some_and(|b| b > 0.0))).unzip()
-    };
+    let (names, braked): (Vec<String>, Vec<bool>) =
+        study.cars.iter().map(|c| (c.name.clone(), c.brake_force_n.is_some_and(|b| b > 0.0))).unzip();
     let mut topo = Topology::new(
         names,
         study.impact,
@@ -70,18 +67,12 @@ pub fn topology(study: &Study) -> Topology {
             })
             .collect(),
     );
-    topo.per_coupling_outputs |= !study.cars.is_empty() || study.coupler.latching;
+    topo.per_coupling_outputs |= study.car_by_car || study.coupler.latching;
     topo
 }
 
 /// Each car's mass (kg), speed before impact (m/s) and brake force (N, 0: none), in line order.
 fn cars(study: &Study) -> Vec<(f64, f64, f64)> {
-    if study.cars.is_empty() {
-        return vec![
-            (study.striking_car.mass_kg, study.striking_car.speed_m_s, 0.0),
-            (study.struck_car.mass_kg, study.struck_car.speed_m_s, 0.0),
-        ];
-    }
     let (v_striking, v_struck) = (study.striking_speed_m_s(), study.struck_speed_m_s());
     let speed = |c: usize| if c <= study.impact { v_striking } else { v_struck };
     study.cars.iter().enumerate().map(|(c, car)| (car.mass_kg, speed(c), car.brake_force_n.unwrap_or(0.0))).collect()

@@ -131,6 +131,22 @@ macro_rules! optional {
     };
 }
 
+/// `seed_car!(0, mass_kg)`, `seed_car!(1, speed_m_s)`: a [`Field::Value`] of car 0 or 1 of the
+/// line, the seed's `[striking_car]` and `[struck_car]` (a required key or one with a default, so
+/// the speed is always given once its table is read; before, it reads NaN like every other field
+/// of a study not read yet).
+macro_rules! seed_car {
+    ($c:literal, mass_kg) => {
+        Field::Value { get: |s, _| &s.cars[$c].mass_kg, set: |s, _| &mut s.cars[$c].mass_kg }
+    };
+    ($c:literal, speed_m_s) => {
+        Field::Value {
+            get: |s, _| s.cars[$c].speed_m_s.as_ref().unwrap_or(&f64::NAN),
+            set: |s, _| s.cars[$c].speed_m_s.get_or_insert(f64::NAN),
+        }
+    };
+}
+
 /// One numeric key of a study.
 #[derive(Clone, Copy)]
 pub struct Key {
@@ -231,7 +247,7 @@ fn largest_travel_m(s: &Study, _: usize) -> f64 {
 
 /// The closing speed (m/s): the loop speed when none is given.
 fn closing_speed_m_s(s: &Study, _: usize) -> f64 {
-    s.striking_car.speed_m_s - s.struck_car.speed_m_s
+    s.closing_speed_m_s()
 }
 
 /// The energy law's travel exponent fitted to the loops: the exponent when none is given.
@@ -247,7 +263,7 @@ fn has_speed_law(s: &Study) -> bool {
 
 /// Whether the study is the seed's line, `[striking_car]` into `[struck_car]`.
 fn seed_line(s: &Study) -> bool {
-    s.cars.is_empty()
+    !s.car_by_car
 }
 
 /// A car's speed left out: 0 (only the first struck car may leave it out: the struck group stands).
@@ -286,12 +302,12 @@ fn coupler_slack_m(s: &Study, _: usize) -> f64 {
 
 /// Whether the study has a line given car by car.
 fn car_by_car(s: &Study) -> bool {
-    !s.cars.is_empty()
+    s.car_by_car
 }
 
 /// Whether the study's couplers have slack that matters: a line given car by car, or latching.
 fn has_couplers(s: &Study) -> bool {
-    !s.cars.is_empty() || s.coupler.latching
+    s.car_by_car || s.coupler.latching
 }
 
 /// Why a lading's free space cannot be negative.
@@ -330,13 +346,14 @@ const NON_NEGATIVE: Range = Range::NON_NEGATIVE;
 /// `parse.rs`.
 #[rustfmt::skip]
 pub const KEYS: &[Key] = &[
-    Key::new(STRIKING_CAR, "mass_t",                  T,       MASS_T,           field!(striking_car.mass_kg)).only_if(seed_line),
-    Key::new(STRIKING_CAR, "speed_kmh",               KM_H,    SPEED_KMH,        field!(striking_car.speed_m_s)).only_if(seed_line),
-    Key::new(STRUCK_CAR,   "mass_t",                  T,       MASS_T,           field!(struck_car.mass_kg)).only_if(seed_line),
-    Key::new(STRUCK_CAR,   "speed_kmh",               KM_H,    SIGNED_SPEED_KMH, field!(struck_car.speed_m_s)).defaults_to(0.0).only_if(seed_line),
-    Key::new(CAR,          "mass_t",                  T,       MASS_T,           field!(cars[].mass_kg)),
-    Key::new(CAR,          "speed_kmh",               KM_H,    SIGNED_SPEED_KMH, optional!(cars[].speed_m_s, standing)).only_at(at_impact),
-    Key::new(CAR,          "brake_force_kn",          KN,      BRAKE_KN,         optional!(cars[].brake_force_n, no_brakes)),
+    Key::new(STRIKING_CAR, "mass_t",                  T,       MASS_T,           seed_car!(0, mass_kg)).only_if(seed_line),
+    Key::new(STRIKING_CAR, "speed_kmh",               KM_H,    SPEED_KMH,        seed_car!(0, speed_m_s)).only_if(seed_line),
+    Key::new(STRUCK_CAR,   "mass_t",                  T,       MASS_T,           seed_car!(1, mass_kg)).only_if(seed_line),
+    Key::new(STRUCK_CAR,   "speed_kmh",               KM_H,    SIGNED_SPEED_KMH, seed_car!(1, speed_m_s)).defaults_to(0.0).only_if(seed_line),
+    Key::new(CAR,          "mass_t",                  T,       MASS_T,           field!(cars[].mass_kg)).only_if(car_by_car),
+    Key::new(CAR,          "speed_kmh",               KM_H,    SIGNED_SPEED_KMH, optional!(cars[].speed_m_s, standing))
+        .only_if(car_by_car).only_at(at_impact),
+    Key::new(CAR,          "brake_force_kn",          KN,      BRAKE_KN,         optional!(cars[].brake_force_n, no_brakes)).only_if(car_by_car),
     Key::new(COUPLER,      "slack_mm",                MM,      SLACK_MM,         field!(coupler.slack_m)).defaults_to(25.0).only_if(has_couplers),
     Key::new(COUPLING,     "slack_mm",                MM,      SLACK_MM,         optional!(couplings[].slack_m, coupler_slack_m)).only_if(car_by_car),
     Key::new(LADING,       "mass_t",                  T,       MASS_T,           field!(ladings[].mass_kg)),
@@ -464,7 +481,7 @@ mod tests {
         let s = minimal();
         assert!(!format!("{s:?}").contains("NaN"), "{s:?}");
         assert_eq!(s.solver.step_s, 1e-5);
-        assert_eq!(s.struck_car.speed_m_s, 0.0);
+        assert_eq!(s.struck_speed_m_s(), 0.0);
         assert_eq!((s.draft_gear.loop_speed_m_s, s.draft_gear.solid_travel_m), (None, None));
     }
 

@@ -34,22 +34,16 @@ use crate::fit::GearLoops;
 use crate::model::element::Attach;
 use crate::model::Kind;
 
-/// A car: the striking car or the struck car (its keys: the `[striking_car]` and `[struck_car]`
-/// rows of [`keys::KEYS`]).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Car {
-    pub mass_kg: f64,
-    /// Speed before impact along +x (m/s).
-    pub speed_m_s: f64,
-}
-
-/// A car of a line given car by car (`[car.NAME]`; its keys: the `[car]` rows of [`keys::KEYS`]).
+/// A car of the line: one of a line given car by car (`[car.NAME]`; its keys: the `[car]` rows of
+/// [`keys::KEYS`]), or one of the seed's two, `[striking_car]` and `[struck_car]` (their rows).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LineCar {
     pub name: String,
     pub mass_kg: f64,
     /// Its group's speed before impact along +x (m/s): only on the car at the impact (the
     /// striking group's, required) and on the first struck car (the struck group's, default 0).
+    /// Read through [`Study::striking_speed_m_s`] and [`Study::struck_speed_m_s`], the striking
+    /// group's set through [`Study::set_impact_speed_m_s`]: the study holds each speed here only.
     pub speed_m_s: Option<f64>,
     /// The largest force of its brakes (N); `None`: no brakes.
     pub brake_force_n: Option<f64>,
@@ -176,11 +170,13 @@ pub struct Study {
     /// The file it came from, as given.
     pub file: String,
     pub title: String,
-    /// The seed's line (when `cars` is empty); in a line given car by car, the cars at the impact.
-    pub striking_car: Car,
-    pub struck_car: Car,
-    /// A line given car by car, in line order along +x; empty for the seed's line.
+    /// The line of cars, in line order along +x: the cars given car by car, or the seed's two,
+    /// `striking_car` into `struck_car`.
     pub cars: Vec<LineCar>,
+    /// Whether the line was given car by car (`[car.NAME]`, `[consist]`); false: the seed's form,
+    /// `[striking_car]` into `[struck_car]`, which keeps the seed's keys, defaults (a `buff_only`
+    /// coupler, ladings on `struck_car`) and output columns.
+    pub car_by_car: bool,
     /// The impact coupling follows car `impact` (0 in the seed's line).
     pub impact: usize,
     pub coupler: CouplerInput,
@@ -226,58 +222,47 @@ impl Study {
 
     /// The number of cars of the line (2 in the seed's line).
     pub fn n_cars(&self) -> usize {
-        if self.cars.is_empty() {
-            2
-        } else {
-            self.cars.len()
-        }
+        self.cars.len()
+    }
+
+    /// The striking group's speed (m/s): the impact speed.
+    pub fn striking_speed_m_s(&self) -> f64 {
+        self.cars[self.impact].speed_m_s.unwrap_or(0.0)
     }
 
     /// The struck group's speed (m/s).
     pub fn struck_speed_m_s(&self) -> f64 {
-        match self.cars.get(self.impact + 1) {
-            Some(car) => car.speed_m_s.unwrap_or(0.0),
-            None => self.struck_car.speed_m_s,
-        }
+        self.cars[self.impact + 1].speed_m_s.unwrap_or(0.0)
     }
 
-    /// The striking group's speed (m/s).
-    pub fn striking_speed_m_s(&self) -> f64 {
-        match self.cars.get(self.impact) {
-            Some(car) => car.speed_m_s.unwrap_or(0.0),
-            None => self.striking_car.speed_m_s,
-        }
+    /// The closing speed of the impact coupling before impact (m/s).
+    pub fn closing_speed_m_s(&self) -> f64 {
+        self.striking_speed_m_s() - self.struck_speed_m_s()
+    }
+
+    /// The mass of the car at the impact on the striking side (kg).
+    pub fn striking_mass_kg(&self) -> f64 {
+        self.cars[self.impact].mass_kg
+    }
+
+    /// The mass of the first struck car (kg).
+    pub fn struck_mass_kg(&self) -> f64 {
+        self.cars[self.impact + 1].mass_kg
     }
 
     /// Name of body `b` as written in the study file.
     pub fn body_name(&self, b: usize) -> &str {
-        let nc = self.n_cars();
-        match (b, self.cars.get(b)) {
-            (_, Some(car)) => &car.name,
-            (0, None) if self.cars.is_empty() => "striking_car",
-            (1, None) if self.cars.is_empty() => "struck_car",
-            _ => &self.ladings[b - nc].name,
+        match self.cars.get(b) {
+            Some(car) => &car.name,
+            None => &self.ladings[b - self.n_cars()].name,
         }
     }
 
-    /// Sets the striking group's speed (m/s), in a line given car by car or in the seed's line.
+    /// Sets the striking group's speed (m/s), in a line given car by car or in the seed's line:
+    /// the one setter of the impact speed.
     pub fn set_impact_speed_m_s(&mut self, speed_m_s: f64) {
-        match self.cars.get_mut(self.impact) {
-            Some(car) => car.speed_m_s = Some(speed_m_s),
-            None => self.striking_car.speed_m_s = speed_m_s,
-        }
-        self.sync_line();
-    }
-
-    /// In a line given car by car, copies the cars at the impact into `striking_car` and
-    /// `struck_car` (which the reports read), after a car's key was set.
-    pub fn sync_line(&mut self) {
-        if let (Some(a), Some(b)) = (self.cars.get(self.impact), self.cars.get(self.impact + 1)) {
-            let (ma, mb) = (a.mass_kg, b.mass_kg);
-            let (va, vb) = (self.striking_speed_m_s(), self.struck_speed_m_s());
-            self.striking_car = Car { mass_kg: ma, speed_m_s: va };
-            self.struck_car = Car { mass_kg: mb, speed_m_s: vb };
-        }
+        let impact = self.impact;
+        self.cars[impact].speed_m_s = Some(speed_m_s);
     }
 
     /// The car lading `j` ultimately stands on.

@@ -109,7 +109,6 @@ impl Study {
                     return Err(key.reason());
                 }
                 key.set(self, index, value);
-                self.sync_line();
             }
             ParamId::Element { element, param } => {
                 let range = self.range(id);

@@ -6,7 +6,7 @@
 use super::curves::read_curves;
 use super::keys;
 use super::reader::Reader;
-use super::{elements, line, Car, CouplerInput, DraftGear, Lading, Solver, Study};
+use super::{elements, line, CouplerInput, DraftGear, Lading, LineCar, Solver, Study};
 use crate::error::InputError;
 use crate::fit::GearLoops;
 use std::collections::BTreeSet;
@@ -93,13 +93,11 @@ pub fn apply_override(table: &mut Table, arg: &str) -> Result<String, InputError
 
 /// A study before its sections are read: every number NaN until its key is read.
 fn blank(file: &str) -> Study {
-    let car = Car { mass_kg: f64::NAN, speed_m_s: f64::NAN };
     Study {
         file: file.to_string(),
         title: String::new(),
-        striking_car: car.clone(),
-        struck_car: car,
         cars: Vec::new(),
+        car_by_car: false,
         impact: 0,
         coupler: CouplerInput { latching: false, slack_m: f64::NAN, stretched: false },
         couplings: Vec::new(),
@@ -137,6 +135,7 @@ fn read_root(root: &Reader, dir: &Path) -> Result<Study, InputError> {
     let mut study = blank(root.file);
     study.title = root.string("title")?.unwrap_or("").to_string();
     let car_by_car = line::read_cars(root, &mut study)?;
+    study.car_by_car = car_by_car;
     if car_by_car {
         for seed in ["striking_car", "struck_car"] {
             if root.table(seed)?.is_some() {
@@ -148,8 +147,12 @@ fn read_root(root: &Reader, dir: &Path) -> Result<Study, InputError> {
                 ));
             }
         }
-        study.sync_line();
     } else {
+        // The seed's form: a line of two cars, the impact after the first.
+        study.cars = [keys::STRIKING_CAR, keys::STRUCK_CAR]
+            .map(|seed| LineCar { name: seed.name().into(), mass_kg: f64::NAN, speed_m_s: None, brake_force_n: None })
+            .to_vec();
+        study.impact = 0;
         keys::read_table(root, keys::STRIKING_CAR, true, &mut study)?;
         keys::read_table(root, keys::STRUCK_CAR, true, &mut study)?;
     }

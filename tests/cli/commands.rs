@@ -111,7 +111,7 @@ fn params_lists_every_parameter_of_every_study() {
         let list = v.as_array().expect("array");
         let names: Vec<&str> = list.iter().map(|p| p["name"].as_str().unwrap()).collect();
         let s = railimpact::study::load_study(&path, &[]).unwrap();
-        let cars: Vec<String> = if s.cars.is_empty() {
+        let cars: Vec<String> = if !s.car_by_car {
             ["striking_car.mass_t", "striking_car.speed_kmh", "struck_car.mass_t", "struck_car.speed_kmh"]
                 .map(String::from)
                 .to_vec()

@@ -268,3 +268,44 @@ fn a_couplings_surface_gives_the_impact_couplings_law() {
         }
     }
 }
+
+/// `gears` on a line given car by car (issue 29): each case of its leave-one-out and of the rail
+/// impact test's speeds runs at its loop's speed, as the study set to that speed does, and not at
+/// the study's own speed (6.4 km/h here): the faster impact takes more travel and force.
+#[test]
+fn gears_runs_a_line_given_car_by_car_at_the_loops_speeds() {
+    use railimpact::analysis::gears::{leave_one_out, test_speed_impacts, Figures, TEST_SPEEDS_KMH};
+    use railimpact::fit::SpeedRule;
+    use railimpact::kernel::simulate;
+    use railimpact::study::{gear_fit, load_study, setup, Study};
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/rail_impact_test_flat_car.toml");
+    // The MT-2 loops (5-8 km/h), so that a loop may be left out.
+    let study = load_study(&path, &["draft_gear.curves=\"data/mt2_draft_gear.csv\"".into()]).expect("valid");
+    assert_eq!(study.n_cars(), 3, "a line given car by car");
+    let own_kmh = study.striking_speed_m_s() / KMH;
+    // The study itself at `kmh`, with `loops`, `rule` and that speed's loop.
+    let at = |s: &Study, loops: &GearLoops, rule: SpeedRule, kmh: f64| {
+        let mut s = s.clone();
+        s.draft_gear.loops = loops.clone();
+        s.draft_gear.law.rule = rule;
+        s.set_impact_speed_m_s(kmh * KMH);
+        s.draft_gear.loop_speed_m_s = Some(kmh * KMH);
+        let o = simulate(&setup(&s, &gear_fit(&s).expect("fit")));
+        Figures { travel_m: o.max_gear_travel_m, force_n: o.peak_coupler_force_n, slip_m: o.slip_lading_m[0] }
+    };
+    let loops = study.draft_gear.loops.clone();
+    let impacts = test_speed_impacts(&study, &[("mt2".into(), loops.clone())]).expect("runs");
+    assert_eq!(impacts.len(), 2 * TEST_SPEEDS_KMH.len());
+    for r in &impacts {
+        assert_eq!(r.figures, at(&study, &loops, r.rule, r.speed_kmh), "{} km/h by {:?}", r.speed_kmh, r.rule);
+        assert_ne!(r.figures, at(&study, &loops, r.rule, own_kmh), "{} km/h ran at the study's own speed", r.speed_kmh);
+    }
+    let (slow, fast) = (&impacts[0].figures, &impacts[impacts.len() - 1].figures);
+    assert!(fast.travel_m > slow.travel_m && fast.force_n > slow.force_n, "12.9 km/h {fast:?} vs 9.7 km/h {slow:?}");
+    let rows = leave_one_out(&study).expect("runs");
+    assert_eq!(rows.len(), 2 * loops.loops.len());
+    for r in &rows {
+        assert_eq!(r.reference, at(&study, &loops, SpeedRule::Nearest, r.left_out_kmh), "{} km/h", r.left_out_kmh);
+    }
+    assert!(rows.windows(2).any(|w| w[0].reference != w[1].reference), "every loop's case ran at one speed");
+}

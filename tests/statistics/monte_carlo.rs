@@ -43,7 +43,7 @@ fn exceedance_estimate_covers_the_probability_known_from_the_deterministic_model
     let fit = gear_fit(&study).unwrap();
     let slip_at = |v: f64| {
         let mut s = study.clone();
-        s.striking_car.speed_m_s = v * KMH;
+        s.set_impact_speed_m_s(v * KMH);
         simulate(&setup(&s, &fit)).slip_lading_m[1]
     };
     let s_limit = 0.2;
