@@ -4,7 +4,9 @@
 //! file: each variant names the file, the key (or line and column) and the offending value, and
 //! renders as one line. The binary maps it to exit code 2. [`Error`] adds the failures that are not
 //! the input's fault (a result file that cannot be written). [`DesignError`] is the sampling layer's
-//! (kept here so that this module imports nothing of the crate and every layer may use it).
+//! (kept here so that every layer may use it). Of the crate this module imports only the two
+//! errors of the kernel's batch runner that [`Error`] wraps, `kernel::batch::PoolError` and
+//! `kernel::Cancelled`.
 
 pub mod problems;
 

@@ -57,7 +57,8 @@ pub struct Track<L: Copy> {
     pub work_plastic_j: L,
     /// Mechanical energy at the start: kinetic plus stored (J).
     pub initial_energy_j: L,
-    /// `E₀ − (E_kin + E_stored + W_gear + W_friction + W_damping + W_break)` at the end (J).
+    /// `E₀ − (E_kin + E_stored + W_gear + W_friction + W_damping + W_break + W_plastic + W_brake)`
+    /// at the end (J; `W_plastic` where an element can deform, `W_brake` where a car has brakes).
     pub energy_residual_j: L,
     /// Adaptive method: the case's time (s).
     pub time_s: L,
