@@ -4,7 +4,7 @@
 use crate::progress::Progress;
 use crate::{KernelArg, RareArgs, SampleArgs};
 use anyhow::Context;
-use railimpact::analysis::{convergence, evaluate_table, mc, paper, sensitivity};
+use railimpact::analysis::{convergence, evaluate_table, mc, options, paper, sensitivity};
 use railimpact::io::case_file::read_cases;
 use railimpact::io::trace::TraceRecorder;
 use railimpact::io::{write_table, OutputDir};
@@ -87,28 +87,23 @@ pub fn run(a: &SampleArgs, shard: Option<&str>, target_cov: Option<f64>) -> anyh
         Some("env") => Some(
             shard_from_env(&|name| std::env::var(name).ok()).map_err(|reason| input_error("--shard env", &reason))?,
         ),
-        Some(text) => Some(parse_shard(text)?),
+        Some(text) => Some(options::parse_shard(text)?),
     };
-    check_level_and_threads(a.level, a.threads)?;
-    if let Some(c) = target_cov {
-        if !(c > 0.0 && c.is_finite()) {
-            return Err(input_error(&format!("--target-cov {c}"), "must be > 0"));
-        }
-    }
-    let extra = parse_thresholds(&a.threshold)?;
-    let out = a.out.clone().unwrap_or_else(|| default_out(&a.study, "mc"));
-    let tx = OutputDir::begin(&out)?;
-    let checkpoint = railimpact::analysis::mc::checkpoint::folder_for(&out)?;
-    let opts = mc::McOptions {
+    let mut opts = mc::McOptions {
         samples: a.samples,
         seed: a.seed,
         shard,
         target_cov,
         level: a.level,
-        extra_thresholds: extra,
-        batch: BatchOptions::with_threads(a.threads)?,
-        checkpoint: Some(checkpoint.clone()),
+        extra_thresholds: options::parse_thresholds(&a.threshold)?,
+        batch: options::batch_with_threads(a.threads)?,
+        checkpoint: None,
     };
+    opts.check(&study)?;
+    let out = a.out.clone().unwrap_or_else(|| default_out(&a.study, "mc"));
+    let tx = OutputDir::begin(&out)?;
+    let checkpoint = railimpact::analysis::mc::checkpoint::folder_for(&out)?;
+    opts.checkpoint = Some(checkpoint.clone());
     let bar = Progress::new(a.samples, a.quiet);
     let result = mc::run(&study, &opts, &|k| bar.inc(k))?;
     bar.finish();
@@ -135,47 +130,6 @@ pub fn run(a: &SampleArgs, shard: Option<&str>, target_cov: Option<f64>) -> anyh
     Ok(())
 }
 
-fn check_level_and_threads(level: f64, threads: Option<usize>) -> anyhow::Result<()> {
-    if !(level > 0.0 && level < 1.0) {
-        return Err(input_error(&format!("--level {level}"), "must lie in (0, 1)"));
-    }
-    check_threads(threads)
-}
-
-/// `--shard K/M`: shard K of M, 1 <= K <= M.
-fn parse_shard(text: &str) -> anyhow::Result<(usize, usize)> {
-    let parsed = text
-        .split_once('/')
-        .and_then(|(k, m)| Some((k.trim().parse::<usize>().ok()?, m.trim().parse::<usize>().ok()?)));
-    match parsed {
-        Some((k, m)) if k >= 1 && k <= m => Ok((k, m)),
-        _ => Err(input_error(&format!("--shard {text}"), "must be K/M with 1 <= K <= M")),
-    }
-}
-
-fn check_threads(threads: Option<usize>) -> anyhow::Result<()> {
-    use railimpact::limits::MAX_THREADS;
-    match threads {
-        Some(0) => Err(input_error("--threads 0", "must be >= 1")),
-        Some(t) if t > MAX_THREADS => Err(input_error(&format!("--threads {t}"), &format!("must be <= {MAX_THREADS}"))),
-        _ => Ok(()),
-    }
-}
-
-fn parse_thresholds(args: &[String]) -> anyhow::Result<Vec<(String, f64)>> {
-    let mut extra = Vec::new();
-    for t in args {
-        let parsed = t
-            .split_once('=')
-            .and_then(|(n, v)| Some((n.trim().to_string(), v.trim().parse::<f64>().ok().filter(|v| v.is_finite())?)));
-        match parsed {
-            Some(p) => extra.push(p),
-            None => return Err(input_error(&format!("--threshold {t}"), "must be NAME=VALUE with a finite number")),
-        }
-    }
-    Ok(extra)
-}
-
 fn default_out(study: &Path, folder: &str) -> std::path::PathBuf {
     let stem = study.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "run".into());
     std::path::PathBuf::from("results").join(folder).join(stem)
@@ -183,20 +137,15 @@ fn default_out(study: &Path, folder: &str) -> std::path::PathBuf {
 
 pub fn sensitivity(a: &SampleArgs, bootstrap: usize) -> anyhow::Result<()> {
     let study = load_study(&a.study, &a.set)?;
-    check_level_and_threads(a.level, a.threads)?;
-    let (lo, hi) = (railimpact::limits::BOOTSTRAP_MIN, railimpact::limits::BOOTSTRAP_MAX);
-    if !(lo..=hi).contains(&bootstrap) {
-        return Err(input_error(&format!("--bootstrap {bootstrap}"), &format!("must be between {lo} and {hi}")));
-    }
     let opts = sensitivity::SensOptions {
         samples: a.samples,
         seed: a.seed,
         bootstrap,
         level: a.level,
-        extra_thresholds: parse_thresholds(&a.threshold)?,
-        batch: BatchOptions::with_threads(a.threads)?,
+        extra_thresholds: options::parse_thresholds(&a.threshold)?,
+        batch: options::batch_with_threads(a.threads)?,
     };
-    sensitivity::check(&study, &opts)?;
+    opts.check(&study)?;
     let out = a.out.clone().unwrap_or_else(|| default_out(&a.study, "sensitivity"));
     let tx = OutputDir::begin(&out)?;
     let bar = Progress::new(a.samples * (study.random.len() + 2), a.quiet);
@@ -218,7 +167,6 @@ pub fn sensitivity(a: &SampleArgs, bootstrap: usize) -> anyhow::Result<()> {
 pub fn rare(a: &RareArgs) -> anyhow::Result<()> {
     use railimpact::analysis::rare;
     let study = load_study(&a.study, &a.set)?;
-    check_level_and_threads(a.level, a.threads)?;
     let opts = rare::RareOptions {
         quantity: a.quantity.clone(),
         threshold: a.threshold,
@@ -228,10 +176,10 @@ pub fn rare(a: &RareArgs) -> anyhow::Result<()> {
         level: a.level,
         max_levels: a.max_levels,
         max_undecided_share: a.max_undecided_share,
-        batch: BatchOptions::with_threads(a.threads)?,
+        batch: options::batch_with_threads(a.threads)?,
         rail_test: a.rail_test.then(railimpact::analysis::rail_test::TestOptions::default),
     };
-    rare::check(&study, &opts)?;
+    opts.check(&study)?;
     let out = a.out.clone().unwrap_or_else(|| default_out(&a.study, "rare"));
     let tx = OutputDir::begin(&out)?;
     let bar = Progress::open_ended(a.quiet);
@@ -359,10 +307,10 @@ pub fn simulate(path: &Path, set: &[String], trace: Option<&Path>, json: bool) -
 }
 
 pub fn paper(out: &Path, studies: &Path, threads: Option<usize>) -> anyhow::Result<()> {
-    check_threads(threads)?;
+    options::check_threads(threads)?;
     let cases = paper::load_cases(studies)?;
     let tx = OutputDir::begin(out)?;
-    let rows = paper::run(&cases, &BatchOptions::with_threads(threads)?)?;
+    let rows = paper::run(&cases, &options::batch_with_threads(threads)?)?;
     paper::write_outputs(tx, &cases, &rows)?;
     out_raw!("{}", paper::markdown(&rows));
     out!(
@@ -416,21 +364,27 @@ fn rail_test_sampled(
     let (Some(samples), Some(seed)) = (a.samples, a.seed) else {
         return Err(input_error("--samples/--seed", "rail-test samples with both --samples N and --seed S"));
     };
-    let shard = a.shard.map(parse_shard).transpose()?;
-    check_level_and_threads(a.level, a.threads)?;
+    let shard = a.shard.map(options::parse_shard).transpose()?;
     let out = a.out.map(Path::to_path_buf).unwrap_or_else(|| default_out(a.study, "rail_test"));
-    let batch = BatchOptions::with_threads(a.threads)?;
-    for &s in speeds {
-        let dir = if speeds.len() > 1 { out.join(s.as_str()) } else { out.clone() };
-        let tx = OutputDir::begin(&dir)?;
-        let opts = sampled::SampledOptions {
+    let batch = options::batch_with_threads(a.threads)?;
+    let each_speed: Vec<sampled::SampledOptions> = speeds
+        .iter()
+        .map(|&s| sampled::SampledOptions {
             samples,
             seed,
             shard,
             level: a.level,
             batch: batch.clone(),
             test: TestOptions { speeds: s, mode },
-        };
+        })
+        .collect();
+    for opts in &each_speed {
+        opts.check(study)?;
+    }
+    for opts in each_speed {
+        let s = opts.test.speeds;
+        let dir = if speeds.len() > 1 { out.join(s.as_str()) } else { out.clone() };
+        let tx = OutputDir::begin(&dir)?;
         let bar = Progress::new(samples, a.quiet);
         let run = sampled::run(study, &opts, &|k| bar.inc(k))?;
         bar.finish();
@@ -496,7 +450,7 @@ pub fn eval(
     let study = load_study(path, set)?;
     let (names, columns) = read_cases(cases)?;
     let table = CaseTable::new(&study, names, columns, &cases.display().to_string())?;
-    check_threads(threads)?;
+    options::check_threads(threads)?;
     railimpact::io::check_writable_file(out)?;
     let fit = gear_fit(&study)?;
     let n = table.len();
@@ -550,11 +504,11 @@ pub fn convergence(
 ) -> anyhow::Result<()> {
     let study = load_study(path, set)?;
     convergence::check_args(&study, reference_step_s, tolerance_mm)?;
-    check_threads(threads)?;
+    options::check_threads(threads)?;
     if let Some(file) = out {
         railimpact::io::check_writable_file(file)?;
     }
-    let c = convergence::run(&study, reference_step_s, tolerance_mm, &BatchOptions::with_threads(threads)?)?;
+    let c = convergence::run(&study, reference_step_s, tolerance_mm, &options::batch_with_threads(threads)?)?;
     out!(
         "reference h = {reference_step_s:e} s: status {}, slips {:?} m",
         c.reference.status.as_str(),

@@ -283,8 +283,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(workflows::rare, m)?)?;
     m.add_function(wrap_pyfunction!(workflows::sensitivity, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
-    // The command line's bounds on `--threads` and `--bootstrap`, which the package checks
-    // before a call (railimpact/__init__.py).
+    // The library's bounds on `--threads` and `--bootstrap` (checked by the library itself,
+    // `railimpact::analysis::options`), which the package's checks of its arguments' types
+    // (railimpact/__init__.py) quote so that a refusal names the Python keyword.
     m.add("MAX_THREADS", railimpact::limits::MAX_THREADS)?;
     m.add("BOOTSTRAP_RANGE", (railimpact::limits::BOOTSTRAP_MIN, railimpact::limits::BOOTSTRAP_MAX))?;
     Ok(())

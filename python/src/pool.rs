@@ -42,20 +42,11 @@ pub fn pool(threads: usize) -> Result<Arc<rayon::ThreadPool>, railimpact::Error>
 }
 
 /// Batch options on this process's pool of `threads` workers (`None`: [`default_threads`]),
-/// checked as the command line checks `--threads`, with a cancel flag of their own (set on
-/// Ctrl-C by [`crate::workflows`]).
+/// checked by the library's check of `--threads` (`railimpact::analysis::options::check_threads`),
+/// with a cancel flag of their own (set on Ctrl-C by [`crate::workflows`]).
 pub fn batch(threads: Option<usize>) -> pyo3::PyResult<BatchOptions> {
-    let t = match threads {
-        Some(0) => return Err(crate::bad_arg("threads=0", "must be >= 1")),
-        Some(t) if t > railimpact::limits::MAX_THREADS => {
-            return Err(crate::bad_arg(
-                &format!("threads={t}"),
-                &format!("must be <= {}", railimpact::limits::MAX_THREADS),
-            ))
-        }
-        Some(t) => t,
-        None => default_threads(),
-    };
+    railimpact::analysis::options::check_threads(threads).map_err(crate::input_err)?;
+    let t = threads.unwrap_or_else(default_threads);
     Ok(BatchOptions {
         pool: Some(pool(t).map_err(crate::to_py)?),
         cancel: Some(Arc::new(AtomicBool::new(false))),

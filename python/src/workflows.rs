@@ -1,5 +1,6 @@
 //! `run`, `rare` and `sensitivity` as the command line runs them (`src/commands.rs`): the same
-//! options, checks and folders. Each returns the folder it wrote; the Python side reads its
+//! options, the same checks (each options struct's `check`, the library's one place for their
+//! bounds, `railimpact::analysis::options`) and the same folders. Each returns the folder it wrote; the Python side reads its
 //! tables back. The kernel runs with the lock released and on this process's pool
 //! ([`crate::pool`]); the whole workflow is installed in that pool, so nothing of it touches
 //! rayon's global pool. The workflow runs on a thread of its own while this thread, holding the
@@ -9,7 +10,7 @@
 //! chunks that finished, so the same call resumes it), and KeyboardInterrupt is raised once the
 //! workflow's thread has ended.
 
-use crate::{bad_arg, to_py, PyStudy};
+use crate::{input_err, to_py, PyStudy};
 use pyo3::prelude::*;
 use railimpact::analysis::mc::{self, checkpoint};
 use railimpact::analysis::{rare as rare_mod, sensitivity as sens};
@@ -20,14 +21,6 @@ use std::time::Duration;
 
 /// How often the waiting thread checks for signals.
 const POLL: Duration = Duration::from_millis(50);
-
-fn check_level(level: f64) -> PyResult<()> {
-    if level > 0.0 && level < 1.0 {
-        Ok(())
-    } else {
-        Err(bad_arg(&format!("level={level}"), "must lie in (0, 1)"))
-    }
-}
 
 /// Runs `f` inside the pool of `batch` on a thread of its own, the lock released, while this
 /// thread checks for signals; a Ctrl-C cancels it (see the module's text), a panic becomes a
@@ -91,21 +84,8 @@ pub fn run(
     shard: Option<(usize, usize)>,
     target_cov: Option<f64>,
 ) -> PyResult<PathBuf> {
-    check_level(level)?;
-    if let Some((k, m)) = shard {
-        if !(k >= 1 && k <= m) {
-            return Err(bad_arg(&format!("shard=({k}, {m})"), "must be (K, M) with 1 <= K <= M"));
-        }
-    }
-    if let Some(c) = target_cov {
-        if !(c > 0.0 && c.is_finite()) {
-            return Err(bad_arg(&format!("target_cov={c}"), "must be > 0"));
-        }
-    }
     let batch = crate::pool::batch(threads)?;
-    let tx = railimpact::io::OutputDir::begin(&out).map_err(to_py)?;
-    let ck = checkpoint::folder_for(&out).map_err(to_py)?;
-    let opts = mc::McOptions {
+    let mut opts = mc::McOptions {
         samples,
         seed,
         shard,
@@ -113,8 +93,12 @@ pub fn run(
         level,
         extra_thresholds: thresholds,
         batch: batch.clone(),
-        checkpoint: Some(ck.clone()),
+        checkpoint: None,
     };
+    opts.check(&study.study).map_err(input_err)?;
+    let tx = railimpact::io::OutputDir::begin(&out).map_err(to_py)?;
+    let ck = checkpoint::folder_for(&out).map_err(to_py)?;
+    opts.checkpoint = Some(ck.clone());
     let s = &study.study;
     released(py, &batch, || {
         let result = mc::run(s, &opts, &|_| {})?;
@@ -147,7 +131,6 @@ pub fn rare(
     threads: Option<usize>,
     max_undecided_share: f64,
 ) -> PyResult<PathBuf> {
-    check_level(level)?;
     let batch = crate::pool::batch(threads)?;
     let opts = rare_mod::RareOptions {
         quantity: quantity.clone(),
@@ -161,7 +144,7 @@ pub fn rare(
         batch: batch.clone(),
         rail_test: None,
     };
-    rare_mod::check(&study.study, &opts).map_err(crate::input_err)?;
+    opts.check(&study.study).map_err(input_err)?;
     let tx = railimpact::io::OutputDir::begin(&out).map_err(to_py)?;
     let mut command = format!(
         "railimpact rare {} --quantity {quantity} --threshold {threshold} --seed {seed} --per-level {per_level} --p0 {p0} --level {level} --max-levels {max_levels}",
@@ -198,14 +181,10 @@ pub fn sensitivity(
     thresholds: Vec<(String, f64)>,
     threads: Option<usize>,
 ) -> PyResult<PathBuf> {
-    check_level(level)?;
-    let (lo, hi) = (railimpact::limits::BOOTSTRAP_MIN, railimpact::limits::BOOTSTRAP_MAX);
-    if !(lo..=hi).contains(&bootstrap) {
-        return Err(bad_arg(&format!("bootstrap={bootstrap}"), &format!("must be between {lo} and {hi}")));
-    }
     let batch = crate::pool::batch(threads)?;
     let opts =
         sens::SensOptions { samples, seed, bootstrap, level, extra_thresholds: thresholds, batch: batch.clone() };
+    opts.check(&study.study).map_err(input_err)?;
     let tx = railimpact::io::OutputDir::begin(&out).map_err(to_py)?;
     let s = &study.study;
     released(py, &batch, || {

@@ -9,12 +9,15 @@
 //! side-by-side comparisons of runs ([`compare`], checked to be paired by
 //! [`pairing`]), the draft gear's checks ([`gears`]: its speed law with one loop left out, its
 //! library at the rail impact test's speeds). What the value of a case that is not ok is worth: [`undecided`].
+//! The bounds of every workflow's options, checked once for the command line and the Python
+//! package alike: [`options`].
 
 pub mod build_check;
 pub mod compare;
 pub mod convergence;
 pub mod gears;
 pub mod mc;
+pub mod options;
 pub mod pairing;
 pub mod paper;
 pub mod pipeline;

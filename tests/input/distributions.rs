@@ -523,6 +523,67 @@ fn level_outside_zero_one() {
     bad_args("--level 1", &["--level", "1"], &["--level 1", "(0, 1)"]);
 }
 
+/// One bound, one place: the command line's refusal of `--level`, `--shard`, `--target-cov` and
+/// `--samples` is the line of the library's own check (`McOptions::check`, which the Python
+/// package calls too), word for word; and the sensitivity's `--bootstrap` likewise.
+#[test]
+fn run_options_refused_alike_by_the_command_line_and_the_library() {
+    use railimpact::analysis::mc::McOptions;
+    use railimpact::analysis::sensitivity::SensOptions;
+    let dir = Dir::new(&study());
+    let lib_study = railimpact::study::load_study(&dir.tmp.path().join("study.toml"), &[]).expect("the study loads");
+    let base = McOptions {
+        samples: 4,
+        seed: 1,
+        shard: None,
+        target_cov: None,
+        level: 0.95,
+        extra_thresholds: Vec::new(),
+        batch: Default::default(),
+        checkpoint: None,
+    };
+    assert!(base.check(&lib_study).is_ok());
+    let cases: Vec<(&str, Vec<&str>, McOptions)> = vec![
+        ("--level 1", vec!["--level", "1"], McOptions { level: 1.0, ..base.clone() }),
+        ("--level -0.5", vec!["--level=-0.5"], McOptions { level: -0.5, ..base.clone() }),
+        ("--shard 3/2", vec!["--shard", "3/2"], McOptions { shard: Some((3, 2)), ..base.clone() }),
+        ("--target-cov 0", vec!["--target-cov", "0"], McOptions { target_cov: Some(0.0), ..base.clone() }),
+        (
+            "--threshold inf",
+            vec!["--threshold", "slip_lading_1_m=inf"],
+            McOptions { extra_thresholds: vec![("slip_lading_1_m".into(), f64::INFINITY)], ..base.clone() },
+        ),
+    ];
+    for (case, args, opts) in cases {
+        let out = dir.run("4", &args);
+        common::assert_refused(case, &out, &[], &[]);
+        let cli = String::from_utf8_lossy(&out.stderr).trim_end().to_string();
+        let lib = opts.check(&lib_study).expect_err(case).to_string();
+        assert_eq!(cli, format!("error: {lib}"), "case `{case}`: the command line and the library differ");
+    }
+    let zero = McOptions { samples: 0, ..base.clone() }.check(&lib_study).unwrap_err().to_string();
+    let out = dir.run("0", &[]);
+    common::assert_refused("--samples 0", &out, &[], &[]);
+    assert_eq!(String::from_utf8_lossy(&out.stderr).trim_end(), format!("error: {zero}"));
+
+    let sens = SensOptions {
+        samples: 64,
+        seed: 1,
+        bootstrap: 99,
+        level: 0.95,
+        extra_thresholds: Vec::new(),
+        batch: Default::default(),
+    };
+    let lib = sens.check(&lib_study).unwrap_err().to_string();
+    let out = Command::new(env!("CARGO_BIN_EXE_railimpact"))
+        .current_dir(dir.tmp.path())
+        .args(["sensitivity", "study.toml", "--samples", "64", "--seed", "1", "--bootstrap", "99", "--out", "s"])
+        .output()
+        .expect("run railimpact");
+    common::assert_refused("--bootstrap 99", &out, &["--bootstrap 99", "between 100 and 100000"], &[]);
+    assert_eq!(String::from_utf8_lossy(&out.stderr).trim_end(), format!("error: {lib}"));
+}
+
 #[test]
 fn no_random_parameter() {
     let s = edit(&study(), SPEED, "speed_kmh = 6.0");

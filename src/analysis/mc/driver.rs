@@ -13,8 +13,9 @@ use super::cov::CovTracker;
 use super::extent::Extent;
 use super::facts::{McRun, RunFacts};
 use super::plan::{check_size, quantities, shard_range};
+use crate::analysis::options;
 use crate::analysis::pipeline::evaluate_table;
-use crate::error::{Error, InputError, Result};
+use crate::error::{InputError, Result};
 use crate::fit::GearFit;
 use crate::io::{Column, Table};
 use crate::kernel::BatchOptions;
@@ -46,96 +47,155 @@ pub struct McOptions {
     pub checkpoint: Option<std::path::PathBuf>,
 }
 
+impl McOptions {
+    /// Checks the options against the study before anything runs, each refusal naming its
+    /// option: the bounds of [`crate::analysis::options`] (shard, level, target CoV, thresholds,
+    /// samples), random inputs to sample, `--target-cov` only where the sample size may be
+    /// decided as the run goes and with explicit thresholds, a case table that fits
+    /// ([`check_size`]) and thresholds that name outputs ([`quantities`]). [`run`] calls it first;
+    /// the command line and the Python package call it before they open an output folder.
+    pub fn check(&self, study: &Study) -> Result<(), InputError> {
+        let bad = |reason: &str| InputError::BadTable { file: study.file.clone(), reason: reason.into() };
+        options::check_shard(self.shard)?;
+        options::check_level(self.level)?;
+        options::check_target_cov(self.target_cov)?;
+        options::check_thresholds(&self.extra_thresholds)?;
+        if study.random.is_empty() {
+            return Err(InputError::NoRandomInputs { file: study.file.clone() });
+        }
+        options::check_samples(self.samples)?;
+        if self.target_cov.is_some() && (self.shard.is_some() || study.sampling.latin_hypercube) {
+            return Err(bad(
+                "--target-cov needs plain random sampling and no --shard (the sample size is decided as it runs)",
+            ));
+        }
+        let (first, end) = shard_range(self.samples as u64, self.shard);
+        check_size(study, end - first, self.samples)?;
+        let quantities = quantities(study, &self.extra_thresholds)?;
+        if self.target_cov.is_some() && quantities.iter().all(|(_, t)| t.is_empty()) {
+            return Err(bad(
+                "--target-cov needs explicit thresholds ([thresholds] in the study, or --threshold NAME=VALUE): the probability it makes precise is the smallest of theirs",
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// Runs the study's Monte Carlo.
 /// `progress(k)` is told after each batch of `k` cases.
 pub fn run(study: &Study, opts: &McOptions, progress: &(dyn Fn(usize) + Sync)) -> Result<McRun> {
-    let bad = |reason: String| -> Error { InputError::BadTable { file: study.file.clone(), reason }.into() };
-    if study.random.is_empty() {
-        return Err(InputError::NoRandomInputs { file: study.file.clone() }.into());
-    }
-    if opts.samples == 0 {
-        return Err(InputError::BadArgument { arg: "--samples 0".into(), reason: "must be >= 1".into() }.into());
-    }
-    if opts.target_cov.is_some() && (opts.shard.is_some() || study.sampling.latin_hypercube) {
-        return Err(bad(
-            "--target-cov needs plain random sampling and no --shard (the sample size is decided as it runs)".into(),
-        ));
-    }
-    let n = opts.samples as u64;
-    let (first, end) = shard_range(n, opts.shard);
-    check_size(study, end - first, opts.samples)?;
+    opts.check(study)?;
+    let (first, end) = shard_range(opts.samples as u64, opts.shard);
     let quantities = quantities(study, &opts.extra_thresholds)?;
-    if opts.target_cov.is_some() && quantities.iter().all(|(_, t)| t.is_empty()) {
-        return Err(bad(
-            "--target-cov needs explicit thresholds ([thresholds] in the study, or --threshold NAME=VALUE): the probability it makes precise is the smallest of theirs".into(),
-        ));
-    }
     let fit = gear_fit(study)?;
     let design = study.design(opts.seed, opts.samples)?;
-    let sampling = if study.sampling.latin_hypercube { "latin_hypercube" } else { "random" };
-    let checkpoint = match &opts.checkpoint {
-        None => None,
-        Some(dir) => {
-            let args = RunArgs {
-                build_id: crate::build_id::build_id(),
-                model_digest: study.model_digest(),
-                seed: opts.seed,
-                samples: opts.samples,
-                shard: opts.shard,
-                sampling: sampling.into(),
-                level: opts.level,
-                quantities: quantities.clone(),
-                target_cov: opts.target_cov,
-            };
-            Some(Checkpoint::open(dir, &args)?)
-        }
-    };
-    let chunk_cases = if opts.target_cov.is_some() { COV_CHUNK } else { CHECKPOINT_CASES } as u64;
-    let mut tracker = CovTracker::new(&quantities);
+    let checkpoint = open_checkpoint(study, opts, &quantities)?;
+    let sampler = Sampler { study, opts, fit: &fit, design: &design, checkpoint: checkpoint.as_ref(), progress };
     let started = Instant::now();
-    // The columns, from a table of no cases (an empty shard's whole table).
-    let mut cases = CaseChunks::new(evaluate_cases(study, &fit, &design, &[], &opts.batch, progress)?);
-    let input_names: Vec<String> = study.random.iter().map(|r| r.name.clone()).collect();
-    let mut extent = Extent::new(&quantities, &input_names);
-    let mut next = first;
-    while next < end {
-        // Chunks start at multiples of the chunk size, whichever shard this is.
-        let stop = ((next / chunk_cases + 1) * chunk_cases).min(end);
-        let stored = match &checkpoint {
-            Some(c) => c.load(next, stop - next, &design)?,
-            None => None,
-        };
-        let chunk = match stored {
-            Some(t) => {
-                progress(t.rows());
-                t
-            }
-            None => {
-                let ids: Vec<u64> = (next..stop).collect();
-                let t = evaluate_cases(study, &fit, &design, &ids, &opts.batch, progress)?;
-                if let Some(c) = &checkpoint {
-                    c.store(next, &t)?;
-                }
-                t
-            }
-        };
-        tracker.add(&chunk);
-        extent.add(&chunk);
-        match &checkpoint {
-            Some(c) => cases.push_file(c.chunk_path(next)),
-            None => cases.push_table(chunk),
-        }
-        next = stop;
-        if opts.target_cov.is_some_and(|target| tracker.cov() <= target) {
-            break;
-        }
-    }
+    let (cases, extent) = sampler.sample(&quantities, first, end)?;
     // An empty shard (more shards than cases) is valid: its tables have no rows.
     let wall_time_s = started.elapsed().as_secs_f64();
-    let case_steps = extent.case_steps;
     let last = extent.last_id.map_or(first, |v| v + 1);
-    let s = &study.sampling;
-    let facts = RunFacts {
+    let facts = run_facts(study, opts, &design, quantities, (first, last), wall_time_s, extent.case_steps);
+    McRun::from_cases(facts, cases, extent)
+}
+
+/// How the design is drawn, as `run.json` and the checkpoint name it.
+fn sampling_name(study: &Study) -> &'static str {
+    if study.sampling.latin_hypercube {
+        "latin_hypercube"
+    } else {
+        "random"
+    }
+}
+
+/// The run's checkpoint folder, opened for what the run is (`None`: no checkpoint asked for).
+fn open_checkpoint(study: &Study, opts: &McOptions, quantities: &[(String, Vec<f64>)]) -> Result<Option<Checkpoint>> {
+    let Some(dir) = &opts.checkpoint else { return Ok(None) };
+    let args = RunArgs {
+        build_id: crate::build_id::build_id(),
+        model_digest: study.model_digest(),
+        seed: opts.seed,
+        samples: opts.samples,
+        shard: opts.shard,
+        sampling: sampling_name(study).into(),
+        level: opts.level,
+        quantities: quantities.to_vec(),
+        target_cov: opts.target_cov,
+    };
+    Ok(Some(Checkpoint::open(dir, &args)?))
+}
+
+/// What the chunks of one run are made from.
+struct Sampler<'a> {
+    study: &'a Study,
+    opts: &'a McOptions,
+    fit: &'a GearFit,
+    design: &'a Design,
+    checkpoint: Option<&'a Checkpoint>,
+    progress: &'a (dyn Fn(usize) + Sync),
+}
+
+impl Sampler<'_> {
+    /// The cases `[first, end)` chunk by chunk, counted by the first pass and, with a target
+    /// CoV, stopped once it is reached: the case table's parts and the first pass.
+    fn sample(&self, quantities: &[(String, Vec<f64>)], first: u64, end: u64) -> Result<(CaseChunks, Extent)> {
+        let chunk_cases = if self.opts.target_cov.is_some() { COV_CHUNK } else { CHECKPOINT_CASES } as u64;
+        let mut tracker = CovTracker::new(quantities);
+        // The columns, from a table of no cases (an empty shard's whole table).
+        let mut cases = CaseChunks::new(self.evaluate(&[])?);
+        let input_names: Vec<String> = self.study.random.iter().map(|r| r.name.clone()).collect();
+        let mut extent = Extent::new(quantities, &input_names);
+        let mut next = first;
+        while next < end {
+            // Chunks start at multiples of the chunk size, whichever shard this is.
+            let stop = ((next / chunk_cases + 1) * chunk_cases).min(end);
+            let chunk = self.chunk(next, stop)?;
+            tracker.add(&chunk);
+            extent.add(&chunk);
+            match self.checkpoint {
+                Some(c) => cases.push_file(c.chunk_path(next)),
+                None => cases.push_table(chunk),
+            }
+            next = stop;
+            if self.opts.target_cov.is_some_and(|target| tracker.cov() <= target) {
+                break;
+            }
+        }
+        Ok((cases, extent))
+    }
+
+    /// The cases `[next, stop)`: from the checkpoint when it holds them, else evaluated (and
+    /// stored in the checkpoint).
+    fn chunk(&self, next: u64, stop: u64) -> Result<Table> {
+        if let Some(t) = self.checkpoint.map(|c| c.load(next, stop - next, self.design)).transpose()?.flatten() {
+            (self.progress)(t.rows());
+            return Ok(t);
+        }
+        let ids: Vec<u64> = (next..stop).collect();
+        let t = self.evaluate(&ids)?;
+        if let Some(c) = self.checkpoint {
+            c.store(next, &t)?;
+        }
+        Ok(t)
+    }
+
+    fn evaluate(&self, ids: &[u64]) -> Result<Table> {
+        evaluate_cases(self.study, self.fit, self.design, ids, &self.opts.batch, self.progress)
+    }
+}
+
+/// What the run was: its inputs, options and design, the cases it covered and its cost.
+fn run_facts(
+    study: &Study,
+    opts: &McOptions,
+    design: &Design,
+    quantities: Vec<(String, Vec<f64>)>,
+    case_range: (u64, u64),
+    wall_time_s: f64,
+    case_steps: u64,
+) -> RunFacts {
+    RunFacts {
         version: env!("CARGO_PKG_VERSION").into(),
         build_id: crate::build_id::build_id(),
         study: study.file.clone(),
@@ -143,10 +203,11 @@ pub fn run(study: &Study, opts: &McOptions, progress: &(dyn Fn(usize) + Sync)) -
         seed: opts.seed,
         samples: opts.samples,
         shard: opts.shard,
-        case_range: (first, last),
-        sampling: sampling.into(),
+        case_range,
+        sampling: sampling_name(study).into(),
         random_inputs: study.random.iter().map(|r| (r.name.clone(), r.dist.describe())).collect(),
-        correlations: s
+        correlations: study
+            .sampling
             .correlations
             .iter()
             .map(|&(i, j, r)| (study.random[i].name.clone(), study.random[j].name.clone(), r))
@@ -166,8 +227,7 @@ pub fn run(study: &Study, opts: &McOptions, progress: &(dyn Fn(usize) + Sync)) -
             .map(|v| (v.lading, v.accel_g, v.holds))
             .collect(),
         design: Some(design.spec()),
-    };
-    McRun::from_cases(facts, cases, extent)
+    }
 }
 
 fn evaluate_cases(

@@ -2,13 +2,13 @@
 //! explicit thresholds, the per-case output columns, the case ids of a shard, and whether the
 //! case table fits on a disk and the Latin hypercube in memory.
 
-use crate::error::{InputError, Result};
+use crate::error::InputError;
 use crate::kernel::CaseOutputs;
 use crate::study::{topology, Study};
 
 /// The quantities reported: each lading's slip to the car, each stacked lading's slip on the one
 /// below, the peak coupler force, and anything with thresholds; explicit thresholds attached.
-pub fn quantities(study: &Study, extra: &[(String, f64)]) -> Result<Vec<(String, Vec<f64>)>> {
+pub fn quantities(study: &Study, extra: &[(String, f64)]) -> Result<Vec<(String, Vec<f64>)>, InputError> {
     let outputs = output_names(study);
     let mut q: Vec<(String, Vec<f64>)> = Vec::new();
     for (j, l) in study.ladings.iter().enumerate() {
@@ -33,8 +33,7 @@ pub fn quantities(study: &Study, extra: &[(String, f64)]) -> Result<Vec<(String,
                 file,
                 key,
                 hint: format!(" (a threshold names a per-case output: {})", outputs.join(", ")),
-            }
-            .into());
+            });
         }
         match q.iter_mut().find(|(n, _)| *n == name) {
             Some((_, v)) => v.push(value),
@@ -72,10 +71,10 @@ pub const LHS_BYTES: u64 = 8 << 30;
 
 /// Refuses a run whose case table would not fit on a machine's disk, or whose Latin hypercube
 /// would not fit in memory.
-pub fn check_size(study: &Study, cases: u64, samples: usize) -> Result<()> {
+pub fn check_size(study: &Study, cases: u64, samples: usize) -> Result<(), InputError> {
     let per_case = 8 * (output_names(study).len() + study.random.len() + 2) as u64 + 32;
-    let refuse = |reason: String| -> Result<()> {
-        Err(InputError::BadArgument { arg: format!("--samples {samples}"), reason }.into())
+    let refuse = |reason: String| -> Result<(), InputError> {
+        Err(InputError::BadArgument { arg: format!("--samples {samples}"), reason })
     };
     if cases.checked_mul(2 * per_case).is_none_or(|b| b > CASE_TABLE_DISK_BYTES) {
         return refuse(format!(

@@ -18,6 +18,7 @@ use super::sequence::{impact_setup, Carried};
 use super::verdict::{judge_sequence, test_verdict, Mode, Verdict};
 use super::{TestOptions, IMPACTS};
 use crate::analysis::mc::shard_range;
+use crate::analysis::options;
 use crate::error::{Error, InputError, Result};
 use crate::io::{Column, Table};
 use crate::kernel::{evaluate_sequences, BatchOptions, CaseOutputs};
@@ -101,14 +102,24 @@ pub struct Summary {
     pub modes_by_impact: Vec<Vec<(Mode, Share)>>,
 }
 
+impl SampledOptions {
+    /// Checks the options against the study before anything runs, each refusal naming its
+    /// option: the shard and the level ([`crate::analysis::options`]), random inputs to sample,
+    /// at least one sample. [`run`] calls it first; the command line calls it before it opens an
+    /// output folder.
+    pub fn check(&self, study: &Study) -> Result<(), InputError> {
+        options::check_shard(self.shard)?;
+        options::check_level(self.level)?;
+        if study.random.is_empty() {
+            return Err(InputError::NoRandomInputs { file: study.file.clone() });
+        }
+        options::check_samples(self.samples)
+    }
+}
+
 /// Runs the test on every sample of the study's random inputs (this shard's block of them).
 pub fn run(study: &Study, opts: &SampledOptions, progress: &(dyn Fn(usize) + Sync)) -> Result<SampledRun> {
-    if study.random.is_empty() {
-        return Err(InputError::NoRandomInputs { file: study.file.clone() }.into());
-    }
-    if opts.samples == 0 {
-        return Err(InputError::BadArgument { arg: "--samples 0".into(), reason: "must be >= 1".into() }.into());
-    }
+    opts.check(study)?;
     let fit = gear_fit(study)?;
     let design = study.design(opts.seed, opts.samples)?;
     let (first, end) = shard_range(opts.samples as u64, opts.shard);

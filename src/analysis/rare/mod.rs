@@ -27,6 +27,6 @@ pub mod facts;
 pub mod output;
 pub mod report;
 
-pub use driver::{check, lognormal_interval, run, RareOptions, MAX_UNDECIDED_SHARE, RARE_BYTES, TEST_UTILISATION};
+pub use driver::{lognormal_interval, run, RareOptions, MAX_UNDECIDED_SHARE, RARE_BYTES, TEST_UTILISATION};
 pub use facts::{DesignInput, RareFacts, RareRun};
 pub use output::{levels_table, tail_table, write_rare};

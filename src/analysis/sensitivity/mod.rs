@@ -19,6 +19,6 @@ mod run;
 
 pub use report::{regression_table, sobol_table, write_report};
 pub use run::{
-    check, indices_of, min_blocks, run, Estimate, QuantityIndices, SensOptions, SensRun, MIN_MOVING_BLOCKS, PER_INPUT,
+    indices_of, min_blocks, run, Estimate, QuantityIndices, SensOptions, SensRun, MIN_MOVING_BLOCKS, PER_INPUT,
     SENSITIVITY_BYTES,
 };

@@ -3,6 +3,7 @@
 //! exceedance indicator. In: a [`Study`] and [`SensOptions`]; out: a [`SensRun`], which
 //! [`super::report`] writes.
 
+use crate::analysis::options;
 use crate::analysis::pipeline::evaluate_table;
 use crate::error::{InputError, Result};
 use crate::kernel::BatchOptions;
@@ -116,9 +117,24 @@ pub fn min_blocks(d: usize) -> usize {
 /// Memory the design and its outputs may take (bytes): every one of the `N (d + 2)` runs is held.
 pub const SENSITIVITY_BYTES: u64 = 8 << 30;
 
-/// Checks the options against the study before anything runs: random, independent inputs, N
-/// large enough for their number, and a design that fits in memory.
-pub fn check(study: &Study, opts: &SensOptions) -> Result<(), InputError> {
+impl SensOptions {
+    /// Checks the options against the study before anything runs, each refusal naming its
+    /// option: the level, the bootstrap count and the thresholds' values
+    /// ([`crate::analysis::options`]), random, independent inputs, N large enough for their
+    /// number, a design that fits in memory, and thresholds that name outputs. [`run`] calls it
+    /// first; the command line and the Python package call it before they open an output folder.
+    pub fn check(&self, study: &Study) -> Result<(), InputError> {
+        options::check_level(self.level)?;
+        options::check_bootstrap(self.bootstrap)?;
+        options::check_thresholds(&self.extra_thresholds)?;
+        check_design(study, self)?;
+        crate::analysis::mc::quantities(study, &self.extra_thresholds).map(|_| ())
+    }
+}
+
+/// Random, independent inputs, N large enough for their number, and a design that fits in
+/// memory.
+fn check_design(study: &Study, opts: &SensOptions) -> Result<(), InputError> {
     if study.random.is_empty() {
         return Err(InputError::NoRandomInputs { file: study.file.clone() });
     }
@@ -159,7 +175,7 @@ pub fn check(study: &Study, opts: &SensOptions) -> Result<(), InputError> {
 
 /// Runs the Saltelli design of `study` and computes every index.
 pub fn run(study: &Study, opts: &SensOptions, progress: &(dyn Fn(usize) + Sync)) -> Result<SensRun> {
-    check(study, opts)?;
+    opts.check(study)?;
     let quantities = crate::analysis::mc::quantities(study, &opts.extra_thresholds)?;
     let fit = gear_fit(study)?;
     let d = study.random.len();
