@@ -39,138 +39,20 @@ pub fn read_curves(path: &Path) -> Result<GearLoops, InputError> {
     parse_curves(&text, &file)
 }
 
+/// The header of a curve file, its columns in order.
+const COLUMNS: [&str; 4] = ["impact_speed_kmh", "branch", "travel_mm", "force_kn"];
+
 /// Parses curve-file text; `file` names the source in errors.
 pub fn parse_curves(text: &str, file: &str) -> Result<GearLoops, InputError> {
-    const COLUMNS: [&str; 4] = ["impact_speed_kmh", "branch", "travel_mm", "force_kn"];
     let mut lines = crate::limits::strip_bom(text).lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
-    let table_err = |reason: String| InputError::BadTable { file: file.to_string(), reason };
-    let (_, header) = lines.next().ok_or_else(|| table_err("empty curve file".into()))?;
-    let header: Vec<&str> = header.split(',').map(str::trim).collect();
-    if header != COLUMNS {
-        return Err(table_err(format!("header is `{}`, expected `{}`", header.join(","), COLUMNS.join(","))));
-    }
-    let mut loops: Vec<GearLoop> = Vec::new();
-    // Per loop: the first and last line of its block.
-    let mut block: Vec<(usize, usize)> = Vec::new();
-    // Loop index by the bits of its speed (positive and finite, so equal bits = equal speeds).
-    let mut by_speed: std::collections::HashMap<u64, usize> = std::collections::HashMap::new();
-    for (row, (index, line)) in lines.enumerate() {
-        let line_no = index + 1;
-        if row >= MAX_ROWS {
-            return Err(table_err(format!("line {line_no}: more than {MAX_ROWS} data rows")));
-        }
-        let cells: Vec<&str> = line.split(',').map(str::trim).collect();
-        if cells.len() != COLUMNS.len() {
-            return Err(table_err(format!("line {line_no}: {} fields, expected {}", cells.len(), COLUMNS.len())));
-        }
-        let cell_err = |col: usize, reason: &str| InputError::BadCell {
-            file: file.to_string(),
-            line: line_no,
-            column: COLUMNS[col].to_string(),
-            value: cells[col].to_string(),
-            reason: reason.to_string(),
-        };
-        let number = |col: usize| -> Result<f64, InputError> {
-            let v: f64 = cells[col].parse().map_err(|_| cell_err(col, "not a number"))?;
-            if !v.is_finite() {
-                return Err(cell_err(col, "not finite"));
-            }
-            if v < 0.0 {
-                return Err(cell_err(col, "must be >= 0"));
-            }
-            if v > MAX_VALUE[col] {
-                return Err(cell_err(col, &format!("must be <= {}", crate::text::compact(MAX_VALUE[col]))));
-            }
-            Ok(v)
-        };
-        let speed_kmh = number(0)?;
-        if speed_kmh <= 0.0 {
-            return Err(cell_err(0, "must be > 0"));
-        }
-        let point = (number(2)? * 1e-3, number(3)? * 1e3);
-        let speed = speed_kmh * KMH;
-        let next = loops.len();
-        let at = *by_speed.entry(speed.to_bits()).or_insert(next);
-        if at == next {
-            loops.push(GearLoop { impact_speed_m_s: speed, load: vec![], unload: vec![], lines: [vec![], vec![]] });
-            block.push((line_no, line_no));
-        } else if at != next - 1 {
-            let (first, last) = block[at];
-            return Err(table_err(format!(
-                "line {line_no}: the loop at {} km/h repeats: its rows are lines {first}-{last}, and \
-                 another loop's rows came between (one block of rows per speed)",
-                cells[0]
-            )));
-        }
-        block[at].1 = line_no;
-        let lp = &mut loops[at];
-        let b = match cells[1] {
-            "load" => 0,
-            "unload" => 1,
-            _ => return Err(cell_err(1, "must be `load` or `unload`")),
-        };
-        [&mut lp.load, &mut lp.unload][b].push(point);
-        lp.lines[b].push(line_no);
-    }
-    if loops.is_empty() {
-        return Err(table_err("no data rows".into()));
-    }
-    // Sort each branch by travel, carrying its line numbers; then the loops by speed.
-    for lp in &mut loops {
-        for (b, branch) in [&mut lp.load, &mut lp.unload].into_iter().enumerate() {
-            let mut order: Vec<usize> = (0..branch.len()).collect();
-            order.sort_by(|&i, &j| branch[i].0.total_cmp(&branch[j].0));
-            *branch = order.iter().map(|&i| branch[i]).collect();
-            lp.lines[b] = order.iter().map(|&i| lp.lines[b][i]).collect();
-        }
-    }
-    loops.sort_by(|a, b| a.impact_speed_m_s.total_cmp(&b.impact_speed_m_s));
+    check_header(lines.next().map(|(_, header)| header), file)?;
+    let mut loops = read_loops(lines, file)?;
+    sort_loops(&mut loops);
     for lp in &loops {
-        let kmh = lp.impact_speed_m_s / KMH;
-        for (b, (name, branch)) in [("load", &lp.load), ("unload", &lp.unload)].into_iter().enumerate() {
-            if branch.len() < 3 {
-                return Err(table_err(format!(
-                    "loop at {kmh} km/h: branch `{name}` has {} points, at least 3 needed",
-                    branch.len()
-                )));
-            }
-            let lines = &lp.lines[b];
-            for (i, w) in branch.windows(2).enumerate() {
-                let (l0, l1) = (lines[i].min(lines[i + 1]), lines[i].max(lines[i + 1]));
-                if w[1].0 == w[0].0 {
-                    return Err(table_err(format!(
-                        "lines {l0} and {l1}: loop at {kmh} km/h: branch `{name}` has travel {} mm twice",
-                        w[0].0 * 1e3
-                    )));
-                }
-                if w[1].1 < w[0].1 {
-                    return Err(table_err(format!(
-                        "lines {l0} and {l1}: loop at {kmh} km/h: branch `{name}` is not monotone: force \
-                         falls from {} kN at {} mm to {} kN at {} mm",
-                        w[0].1 * 1e-3,
-                        w[0].0 * 1e3,
-                        w[1].1 * 1e-3,
-                        w[1].0 * 1e3
-                    )));
-                }
-            }
-        }
+        check_branches(lp, file)?;
     }
     for lp in &loops {
-        let kmh = lp.impact_speed_m_s / KMH;
-        if lp.peak_force_n() <= 0.0 {
-            return Err(table_err(format!("loop at {kmh} km/h: every force is 0")));
-        }
-        if let Some((x, unload, load)) = unload_above_load(lp) {
-            return Err(table_err(format!(
-                "{}: loop at {kmh} km/h crosses itself: the unloading branch lies above the loading \
-                 branch at {} mm ({} kN > {} kN)",
-                crossing_lines(lp, x),
-                crate::text::compact(x * 1e3),
-                crate::text::compact(unload * 1e-3),
-                crate::text::compact(load * 1e-3)
-            )));
-        }
+        check_shape(lp, file)?;
     }
     let loops = GearLoops { loops };
     // The loops as the model evaluates them, continuations included, up to the default solid
@@ -179,6 +61,205 @@ pub fn parse_curves(text: &str, file: &str) -> Result<GearLoops, InputError> {
     let fit = GearFit::fit(&loops, file)?;
     check_energy(&loops, &fit, file, None, &LawOptions::SEED)?;
     Ok(loops)
+}
+
+fn table_err(file: &str, reason: String) -> InputError {
+    InputError::BadTable { file: file.to_string(), reason }
+}
+
+/// The header line (`None`: the file has no line) must name [`COLUMNS`] in order.
+fn check_header(header: Option<&str>, file: &str) -> Result<(), InputError> {
+    let header = header.ok_or_else(|| table_err(file, "empty curve file".into()))?;
+    let header: Vec<&str> = header.split(',').map(str::trim).collect();
+    if header != COLUMNS {
+        return Err(table_err(file, format!("header is `{}`, expected `{}`", header.join(","), COLUMNS.join(","))));
+    }
+    Ok(())
+}
+
+/// The data rows `(index from 0, text)` gathered into loops, one per speed, in the order their
+/// blocks come, each branch's points (SI) and line numbers in row order.
+fn read_loops<'a>(lines: impl Iterator<Item = (usize, &'a str)>, file: &str) -> Result<Vec<GearLoop>, InputError> {
+    let mut loops: Vec<GearLoop> = Vec::new();
+    // Per loop: the first and last line of its block.
+    let mut block: Vec<(usize, usize)> = Vec::new();
+    // Loop index by the bits of its speed (positive and finite, so equal bits = equal speeds).
+    let mut by_speed: std::collections::HashMap<u64, usize> = std::collections::HashMap::new();
+    for (row, (index, line)) in lines.enumerate() {
+        let line_no = index + 1;
+        if row >= MAX_ROWS {
+            return Err(table_err(file, format!("line {line_no}: more than {MAX_ROWS} data rows")));
+        }
+        let r = CurveRow::split(line, line_no, file)?;
+        let speed = r.speed_kmh()? * KMH;
+        let point = r.point()?;
+        let next = loops.len();
+        let at = *by_speed.entry(speed.to_bits()).or_insert(next);
+        if at == next {
+            loops.push(GearLoop { impact_speed_m_s: speed, load: vec![], unload: vec![], lines: [vec![], vec![]] });
+            block.push((line_no, line_no));
+        } else if at != next - 1 {
+            let (first, last) = block[at];
+            return Err(table_err(
+                file,
+                format!(
+                    "line {line_no}: the loop at {} km/h repeats: its rows are lines {first}-{last}, and \
+                     another loop's rows came between (one block of rows per speed)",
+                    r.cells[0]
+                ),
+            ));
+        }
+        block[at].1 = line_no;
+        let lp = &mut loops[at];
+        let b = r.branch()?;
+        [&mut lp.load, &mut lp.unload][b].push(point);
+        lp.lines[b].push(line_no);
+    }
+    if loops.is_empty() {
+        return Err(table_err(file, "no data rows".into()));
+    }
+    Ok(loops)
+}
+
+/// One data row of a curve file, split into its cells.
+struct CurveRow<'a> {
+    file: &'a str,
+    line_no: usize,
+    cells: Vec<&'a str>,
+}
+
+impl<'a> CurveRow<'a> {
+    /// The cells of `line`, as many as [`COLUMNS`].
+    fn split(line: &'a str, line_no: usize, file: &'a str) -> Result<CurveRow<'a>, InputError> {
+        let cells: Vec<&str> = line.split(',').map(str::trim).collect();
+        if cells.len() != COLUMNS.len() {
+            return Err(table_err(file, format!("line {line_no}: {} fields, expected {}", cells.len(), COLUMNS.len())));
+        }
+        Ok(CurveRow { file, line_no, cells })
+    }
+
+    fn err(&self, col: usize, reason: &str) -> InputError {
+        InputError::BadCell {
+            file: self.file.to_string(),
+            line: self.line_no,
+            column: COLUMNS[col].to_string(),
+            value: self.cells[col].to_string(),
+            reason: reason.to_string(),
+        }
+    }
+
+    /// Column `col` as a finite number in `[0, MAX_VALUE[col]]`.
+    fn number(&self, col: usize) -> Result<f64, InputError> {
+        let v: f64 = self.cells[col].parse().map_err(|_| self.err(col, "not a number"))?;
+        if !v.is_finite() {
+            return Err(self.err(col, "not finite"));
+        }
+        if v < 0.0 {
+            return Err(self.err(col, "must be >= 0"));
+        }
+        if v > MAX_VALUE[col] {
+            return Err(self.err(col, &format!("must be <= {}", crate::text::compact(MAX_VALUE[col]))));
+        }
+        Ok(v)
+    }
+
+    /// The loop's impact speed (km/h), > 0.
+    fn speed_kmh(&self) -> Result<f64, InputError> {
+        let speed_kmh = self.number(0)?;
+        if speed_kmh <= 0.0 {
+            return Err(self.err(0, "must be > 0"));
+        }
+        Ok(speed_kmh)
+    }
+
+    /// The point (travel m, force N).
+    fn point(&self) -> Result<(f64, f64), InputError> {
+        Ok((self.number(2)? * 1e-3, self.number(3)? * 1e3))
+    }
+
+    /// The branch: 0 loading, 1 unloading.
+    fn branch(&self) -> Result<usize, InputError> {
+        match self.cells[1] {
+            "load" => Ok(0),
+            "unload" => Ok(1),
+            _ => Err(self.err(1, "must be `load` or `unload`")),
+        }
+    }
+}
+
+/// Each branch sorted by travel, carrying its line numbers; then the loops by speed.
+fn sort_loops(loops: &mut [GearLoop]) {
+    for lp in loops.iter_mut() {
+        for (b, branch) in [&mut lp.load, &mut lp.unload].into_iter().enumerate() {
+            let mut order: Vec<usize> = (0..branch.len()).collect();
+            order.sort_by(|&i, &j| branch[i].0.total_cmp(&branch[j].0));
+            *branch = order.iter().map(|&i| branch[i]).collect();
+            lp.lines[b] = order.iter().map(|&i| lp.lines[b][i]).collect();
+        }
+    }
+    loops.sort_by(|a, b| a.impact_speed_m_s.total_cmp(&b.impact_speed_m_s));
+}
+
+/// Each branch of a sorted loop: at least three points, no travel twice, force non-decreasing.
+fn check_branches(lp: &GearLoop, file: &str) -> Result<(), InputError> {
+    let kmh = lp.impact_speed_m_s / KMH;
+    for (b, (name, branch)) in [("load", &lp.load), ("unload", &lp.unload)].into_iter().enumerate() {
+        if branch.len() < 3 {
+            return Err(table_err(
+                file,
+                format!("loop at {kmh} km/h: branch `{name}` has {} points, at least 3 needed", branch.len()),
+            ));
+        }
+        let lines = &lp.lines[b];
+        for (i, w) in branch.windows(2).enumerate() {
+            let (l0, l1) = (lines[i].min(lines[i + 1]), lines[i].max(lines[i + 1]));
+            if w[1].0 == w[0].0 {
+                return Err(table_err(
+                    file,
+                    format!(
+                        "lines {l0} and {l1}: loop at {kmh} km/h: branch `{name}` has travel {} mm twice",
+                        w[0].0 * 1e3
+                    ),
+                ));
+            }
+            if w[1].1 < w[0].1 {
+                return Err(table_err(
+                    file,
+                    format!(
+                        "lines {l0} and {l1}: loop at {kmh} km/h: branch `{name}` is not monotone: force \
+                         falls from {} kN at {} mm to {} kN at {} mm",
+                        w[0].1 * 1e-3,
+                        w[0].0 * 1e3,
+                        w[1].1 * 1e-3,
+                        w[1].0 * 1e3
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A loop carries force somewhere and does not cross itself.
+fn check_shape(lp: &GearLoop, file: &str) -> Result<(), InputError> {
+    let kmh = lp.impact_speed_m_s / KMH;
+    if lp.peak_force_n() <= 0.0 {
+        return Err(table_err(file, format!("loop at {kmh} km/h: every force is 0")));
+    }
+    if let Some((x, unload, load)) = unload_above_load(lp) {
+        return Err(table_err(
+            file,
+            format!(
+                "{}: loop at {kmh} km/h crosses itself: the unloading branch lies above the loading \
+                 branch at {} mm ({} kN > {} kN)",
+                crossing_lines(lp, x),
+                crate::text::compact(x * 1e3),
+                crate::text::compact(unload * 1e-3),
+                crate::text::compact(load * 1e-3)
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// Refuses loops that create energy as the model evaluates them: [`GearFit::crossing`] with the
