@@ -139,11 +139,37 @@ fn column<'a>(t: &'a Table, name: &str, dir: &Path) -> Result<&'a Column> {
 
 /// Reads the run in `dir`, for `quantity`.
 pub fn read_method(dir: &Path, quantity: &str) -> Result<Method> {
+    let facts = read_facts(dir)?;
+    let rows = read_rows(dir, quantity)?;
+    let cases = read_cases(dir, quantity, &facts)?;
+    let thresholds: Vec<f64> = rows.iter().map(|r| r.threshold).collect();
+    let curve = exceedance_curve(cases.extent.n, cases.n_exact, &cases.values, &thresholds, facts.level);
+    Ok(Method {
+        dir: dir.display().to_string(),
+        canonical: std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf()),
+        column_digests: cases.column_digests,
+        title: facts.title.clone(),
+        facts,
+        cases: cases.extent.n as usize,
+        not_ok: cases.extent.n_failed as usize,
+        flags: cases.extent.flags,
+        rows,
+        peak_forces: cases.peak_forces,
+        curve,
+    })
+}
+
+/// The run's `run.json`.
+fn read_facts(dir: &Path) -> Result<RunFacts> {
     let json = dir.join("run.json");
     let text = crate::limits::read_text(&json, crate::limits::TEXT_FILE_MAX_BYTES)
         .map_err(|problem| InputError::File { file: json.display().to_string(), problem })?;
-    let facts: RunFacts = serde_json::from_str(&text)
-        .map_err(|e| InputError::BadTable { file: json.display().to_string(), reason: e.to_string() })?;
+    Ok(serde_json::from_str(&text)
+        .map_err(|e| InputError::BadTable { file: json.display().to_string(), reason: e.to_string() })?)
+}
+
+/// The exceedance rows of `quantity` in the run's `exceedance.parquet` (at least one).
+fn read_rows(dir: &Path, quantity: &str) -> Result<Vec<ExceedanceRow>> {
     let exc = read_parquet(&dir.join("exceedance.parquet"))?;
     let f = |name: &str| exc.f64_column(name);
     let (
@@ -201,7 +227,25 @@ pub fn read_method(dir: &Path, quantity: &str) -> Result<Method> {
         }
         .into());
     }
-    // The case table a row group at a time: only the ok flags and the peak forces are kept.
+    Ok(rows)
+}
+
+/// What the comparison keeps of a run's case table.
+struct CasesRead {
+    /// Cases, those not ok and the flag counts, as a run's first pass counts them.
+    extent: Extent,
+    /// The quantity's exact values and lower bounds (`true`), and the exact values not NaN.
+    values: Vec<(f64, bool)>,
+    n_exact: u64,
+    /// Per `peak_force_<NAME>_n` column: name, median, 99th percentile and largest (N).
+    peak_forces: Vec<(String, f64, f64, f64)>,
+    /// Digests of the paired columns ([`Method::column_digests`]).
+    column_digests: Vec<(String, String)>,
+}
+
+/// The run's `cases.parquet` a row group at a time: only the quantity's values, the ok cases'
+/// peak forces and the paired columns' digests are kept.
+fn read_cases(dir: &Path, quantity: &str, facts: &RunFacts) -> Result<CasesRead> {
     let groups = ParquetGroups::open(&dir.join("cases.parquet"), u64::MAX)?;
     let template = groups.template();
     if template.column(quantity).is_none() {
@@ -212,10 +256,8 @@ pub fn read_method(dir: &Path, quantity: &str) -> Result<Method> {
         .into());
     }
     let names: Vec<String> = template.names.into_iter().filter(|n| n.starts_with("peak_force_")).collect();
-    // The quantity's exact values and lower bounds (`true`), and the exact values not NaN.
     let (mut values, mut n_exact) = (Vec::new(), 0u64);
     let mut ok_forces: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
-    // Cases, those not ok and the flag counts, as a run's first pass counts them.
     let mut extent = Extent::new(&[], &[]);
     let paired_columns: Vec<String> = std::iter::once("impact_speed_kmh".to_string())
         .chain(facts.random_inputs.iter().map(|(n, _)| n.clone()))
@@ -246,7 +288,19 @@ pub fn read_method(dir: &Path, quantity: &str) -> Result<Method> {
         }
         Ok(())
     })?;
-    let peak_forces = names
+    Ok(CasesRead {
+        extent,
+        values,
+        n_exact,
+        peak_forces: peak_force_quantiles(&names, ok_forces),
+        column_digests: paired_columns.into_iter().zip(digests.iter().map(|h| h.hex())).collect(),
+    })
+}
+
+/// Per `peak_force_<NAME>_n` column: the element's name, the median, 99th percentile and largest
+/// of its values over the ok cases (N; NaN without one).
+fn peak_force_quantiles(names: &[String], ok_forces: Vec<Vec<f64>>) -> Vec<(String, f64, f64, f64)> {
+    names
         .iter()
         .zip(ok_forces)
         .map(|(name, mut v)| {
@@ -255,22 +309,7 @@ pub fn read_method(dir: &Path, quantity: &str) -> Result<Method> {
             let element = name.trim_start_matches("peak_force_").trim_end_matches("_n").to_string();
             (element, at(0.5), at(0.99), v.last().copied().unwrap_or(f64::NAN))
         })
-        .collect();
-    let thresholds: Vec<f64> = rows.iter().map(|r| r.threshold).collect();
-    let curve = exceedance_curve(extent.n, n_exact, &values, &thresholds, facts.level);
-    Ok(Method {
-        dir: dir.display().to_string(),
-        canonical: std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf()),
-        column_digests: paired_columns.into_iter().zip(digests.iter().map(|h| h.hex())).collect(),
-        title: facts.title.clone(),
-        facts,
-        cases: extent.n as usize,
-        not_ok: extent.n_failed as usize,
-        flags: extent.flags,
-        rows,
-        peak_forces,
-        curve,
-    })
+        .collect()
 }
 
 /// Writes `comparison.md`, `comparison.svg` and `comparison.parquet` into the folder `tx` (taken
@@ -284,6 +323,26 @@ pub fn write_comparison(
 ) -> Result<()> {
     let out = tx.path();
     let mut s = String::new();
+    pairing_header(&mut s, quantity, command, pairing);
+    let limits: Vec<f64> = methods[0].rows.iter().map(|r| r.threshold).collect();
+    // Each run's intervals are at its own confidence level (`run --level`).
+    let level = methods[0].facts.level;
+    let one_level = methods.iter().all(|m| m.facts.level == level);
+    probability_table(&mut s, methods, &limits, quantity, one_level);
+    static_beside_dynamic(&mut s, methods, &limits, quantity);
+    restraint_table(&mut s, methods);
+    extrapolation_table(&mut s, methods);
+    picture_note(&mut s, methods, quantity, one_level);
+    write_atomic(&out.join("comparison.md"), s.as_bytes())?;
+    write_curves(&out.join("comparison.svg"), &curves_panel(methods, quantity, &limits, one_level))?;
+    write_table(&out.join("comparison.parquet"), &comparison_table(methods))?;
+    write_table(&out.join("curves.parquet"), &curves_table(methods, quantity))?;
+    tx.commit()
+}
+
+/// The report's title, its command, and whether the runs are paired (and the inputs that are
+/// some methods' own).
+fn pairing_header(s: &mut String, quantity: &str, command: &str, pairing: &Pairing) {
     let _ = writeln!(s, "# Securement methods compared: P({quantity} > limit)\n");
     let _ = writeln!(s, "From `{command}`.\n");
     if pairing.paired {
@@ -300,20 +359,22 @@ pub fn write_comparison(
         let _ = writeln!(s, "Random inputs of some methods only (the securement's own): {}.", names.join(", "));
     }
     s.push('\n');
-    let limits: Vec<f64> = methods[0].rows.iter().map(|r| r.threshold).collect();
+}
+
+/// Per method its cases and, at each of the first run's limits, the exceedance probability with
+/// its interval and counts; then the runs' levels when they differ.
+fn probability_table(s: &mut String, methods: &[Method], limits: &[f64], quantity: &str, one_level: bool) {
     let unit = unit_of(quantity);
-    // Each run's intervals are at its own confidence level (`run --level`).
     let level = methods[0].facts.level;
-    let one_level = methods.iter().all(|m| m.facts.level == level);
     let band = if one_level { format!("{:.0} % interval", 100.0 * level) } else { "interval".to_string() };
     let _ = write!(s, "| method | cases (not ok) |");
-    for l in &limits {
+    for l in limits {
         let _ = write!(s, " P(> {l}{unit}) [{band}] |");
     }
     let _ = writeln!(s, "\n|---|---|{}", "---|".repeat(limits.len()));
     for m in methods {
         let _ = write!(s, "| {} | {} ({}) |", m.title, m.cases, m.not_ok);
-        for l in &limits {
+        for l in limits {
             match m.rows.iter().find(|r| r.threshold == *l) {
                 Some(r) => {
                     let decided = r.n - r.undecided;
@@ -341,7 +402,11 @@ pub fn write_comparison(
             levels.join(", ")
         );
     }
-    static_beside_dynamic(&mut s, methods, &limits, quantity);
+}
+
+/// Per method and restraint: its peak force's median, 99th percentile and largest over the ok
+/// cases, and how often it broke.
+fn restraint_table(s: &mut String, methods: &[Method]) {
     let _ = writeln!(s, "\n## Restraint forces and breaks (ok cases)\n");
     let _ = writeln!(
         s,
@@ -357,6 +422,10 @@ pub fn write_comparison(
             let _ = writeln!(s, "| {} | `{e}` | {} | {} | {} | {broke} |", m.title, kn(*med), kn(*p99), kn(*max));
         }
     }
+}
+
+/// Per method the cases outside the tested loops and with a gear closed solid.
+fn extrapolation_table(s: &mut String, methods: &[Method]) {
     let _ = writeln!(
         s,
         "\n## Extrapolation\n\n| method | cases | extrapolated in speed | gear closed solid |\n|---|---|---|---|"
@@ -367,9 +436,10 @@ pub fn write_comparison(
         let _ = writeln!(s, "| {} | {} | {x} ({:.2} %) | {g} ({:.2} %) |", m.title, m.cases, share(x), share(g));
     }
     let _ = writeln!(s, "\nCases outside the tested loops rest on the study's rule for them (`draft_gear.speed_law`: the nearest tested loop, or the energy law); cases with a gear closed solid rest on the solid stiffness.");
-    picture_note(&mut s, methods, quantity, one_level);
-    write_atomic(&out.join("comparison.md"), s.as_bytes())?;
-    write_curves(&out.join("comparison.svg"), &curves_panel(methods, quantity, &limits, one_level))?;
+}
+
+/// `comparison.parquet`: every method's exceedance rows, led by the method's title and folder.
+fn comparison_table(methods: &[Method]) -> Table {
     let rows: Vec<ExceedanceRow> = methods.iter().flat_map(|m| m.rows.iter().cloned()).collect();
     let mut t = exceedance_table(&rows);
     let label = |f: &dyn Fn(&Method) -> String| methods.iter().flat_map(|m| m.rows.iter().map(move |_| f(m))).collect();
@@ -377,9 +447,7 @@ pub fn write_comparison(
     t.columns.insert(0, Column::Str(label(&|m| m.title.clone())));
     t.names.insert(1, "run".into());
     t.columns.insert(1, Column::Str(label(&|m| m.dir.clone())));
-    write_table(&out.join("comparison.parquet"), &t)?;
-    write_table(&out.join("curves.parquet"), &curves_table(methods, quantity))?;
-    tx.commit()
+    t
 }
 
 /// The lower end of the picture's probability axis, `1 / (2N)` with `N` the most cases of any run
