@@ -96,9 +96,22 @@ pub fn write_report(tx: crate::io::OutputDir, run: &SensRun) -> Result<()> {
     let dir = tx.path();
     write_table(&dir.join("sobol.parquet"), &sobol_table(run))?;
     write_table(&dir.join("regression.parquet"), &regression_table(run))?;
+    write_bars(&dir.join("sobol.svg"), &sobol_panels(run))?;
+    let mut s = String::new();
+    design_section(&mut s, run);
+    let _ = writeln!(s, "## Which inputs drive each output\n");
+    for qi in &run.quantities {
+        quantity_section(&mut s, run, qi);
+    }
+    facts_section(&mut s, run);
+    write_atomic(&dir.join("report.md"), s.as_bytes())?;
+    tx.commit()
+}
+
+/// `sobol.svg`'s panels: per quantity with indices, S1 and ST of each input (0 without indices).
+fn sobol_panels(run: &SensRun) -> Vec<BarPanel> {
     let short: Vec<String> = run.parameters.iter().map(|(n, _)| n.clone()).collect();
-    let panels: Vec<BarPanel> = run
-        .quantities
+    run.quantities
         .iter()
         .filter_map(|qi| {
             let s = qi.sobol.as_ref()?;
@@ -118,10 +131,12 @@ pub fn write_report(tx: crate::io::OutputDir, run: &SensRun) -> Result<()> {
                 ],
             })
         })
-        .collect();
-    write_bars(&dir.join("sobol.svg"), &panels)?;
+        .collect()
+}
+
+/// The report's title, what was varied and how, and the blocks left out.
+fn design_section(s: &mut String, run: &SensRun) {
     let o = &run.options;
-    let mut s = String::new();
     // User-given text (title, file and parameter names) is escaped for Markdown.
     let md = crate::text::markdown;
     let _ = writeln!(s, "# Sensitivity report: {}\n", md(if run.title.is_empty() { &run.study } else { &run.title }));
@@ -147,70 +162,74 @@ pub fn write_report(tx: crate::io::OutputDir, run: &SensRun) -> Result<()> {
             super::PER_INPUT
         );
     }
-    let _ = writeln!(s, "## Which inputs drive each output\n");
-    for qi in &run.quantities {
-        let _ = writeln!(s, "### `{}`\n", qi.quantity);
-        let sob = match (&qi.estimate, &qi.sobol) {
-            (Estimate::Indices, Some(sob)) => sob,
-            (Estimate::Constant { value }, _) => {
-                let _ = writeln!(
-                    s,
-                    "This quantity does not vary over the design (every one of the {} runs of the {} usable blocks gave {value}), so it has no indices: no input changes it in these runs.\n",
-                    run.blocks_used * (run.parameters.len() + 2),
-                    run.blocks_used
-                );
-                continue;
-            }
-            (Estimate::NoEstimate { .. }, _) | (Estimate::Indices, None) => {
-                let reason =
-                    if let Estimate::NoEstimate { reason } = &qi.estimate { reason.as_str() } else { "no indices" };
-                let _ = writeln!(
-                    s,
-                    "No estimate: {reason}. Its rows in `sobol.parquet` and `regression.parquet` are NaN.\n"
-                );
-                continue;
-            }
-        };
+}
+
+/// One quantity's section: its indices table with its notes, or why it has none.
+fn quantity_section(s: &mut String, run: &SensRun, qi: &QuantityIndices) {
+    let md = crate::text::markdown;
+    let _ = writeln!(s, "### `{}`\n", qi.quantity);
+    let sob = match (&qi.estimate, &qi.sobol) {
+        (Estimate::Indices, Some(sob)) => sob,
+        (Estimate::Constant { value }, _) => {
+            let _ = writeln!(
+                s,
+                "This quantity does not vary over the design (every one of the {} runs of the {} usable blocks gave {value}), so it has no indices: no input changes it in these runs.\n",
+                run.blocks_used * (run.parameters.len() + 2),
+                run.blocks_used
+            );
+            return;
+        }
+        (Estimate::NoEstimate { .. }, _) | (Estimate::Indices, None) => {
+            let reason =
+                if let Estimate::NoEstimate { reason } = &qi.estimate { reason.as_str() } else { "no indices" };
+            let _ =
+                writeln!(s, "No estimate: {reason}. Its rows in `sobol.parquet` and `regression.parquet` are NaN.\n");
+            return;
+        }
+    };
+    let _ =
+        writeln!(s, "| parameter | S1 | S1 interval | ST | ST interval | SRC | SRRC |\n|---|---|---|---|---|---|---|");
+    let mut without = Vec::new();
+    for (i, (n, _)) in run.parameters.iter().enumerate() {
+        if !qi.has_indices(i) {
+            without.push(format!("`{}`", md(n)));
+            let _ = writeln!(s, "| `{}` | – | – | – | – | – | – |", md(n));
+            continue;
+        }
+        let x = &sob[i];
+        let (src, srrc) = qi.regression.as_ref().map_or((f64::NAN, f64::NAN), |r| (r.src[i], r.srrc[i]));
         let _ = writeln!(
             s,
-            "| parameter | S1 | S1 interval | ST | ST interval | SRC | SRRC |\n|---|---|---|---|---|---|---|"
+            "| `{}` | {} | {} | {} | {} | {} | {} |",
+            md(n),
+            cell(x.s1),
+            interval(x.s1_low, x.s1_high),
+            cell(x.st),
+            interval(x.st_low, x.st_high),
+            cell(src),
+            cell(srrc)
         );
-        let mut without = Vec::new();
-        for (i, (n, _)) in run.parameters.iter().enumerate() {
-            if !qi.has_indices(i) {
-                without.push(format!("`{}`", md(n)));
-                let _ = writeln!(s, "| `{}` | – | – | – | – | – | – |", md(n));
-                continue;
-            }
-            let x = &sob[i];
-            let (src, srrc) = qi.regression.as_ref().map_or((f64::NAN, f64::NAN), |r| (r.src[i], r.srrc[i]));
-            let _ = writeln!(
-                s,
-                "| `{}` | {} | {} | {} | {} | {} | {} |",
-                md(n),
-                cell(x.s1),
-                interval(x.s1_low, x.s1_high),
-                cell(x.st),
-                interval(x.st_low, x.st_high),
-                cell(src),
-                cell(srrc)
-            );
-        }
-        if !without.is_empty() {
-            let _ = writeln!(
-                s,
-                "\nNo effect: {} (every run with it changed gave exactly the output of its base run), so no indices.",
-                without.join(", ")
-            );
-        }
-        if sob.iter().enumerate().any(|(i, x)| qi.has_indices(i) && !(x.s1_low.is_finite() && x.st_low.is_finite())) {
-            let _ = writeln!(
-                s,
-                "\nAn interval given as no estimate: too many of the bootstrap resamples miss every block in which the quantity moves for the others to bound it (NaN in `sobol.parquet`)."
-            );
-        }
-        let _ = writeln!(s, "\n{}\n", reading(run, qi, sob));
     }
+    if !without.is_empty() {
+        let _ = writeln!(
+            s,
+            "\nNo effect: {} (every run with it changed gave exactly the output of its base run), so no indices.",
+            without.join(", ")
+        );
+    }
+    if sob.iter().enumerate().any(|(i, x)| qi.has_indices(i) && !(x.s1_low.is_finite() && x.st_low.is_finite())) {
+        let _ = writeln!(
+            s,
+            "\nAn interval given as no estimate: too many of the bootstrap resamples miss every block in which the quantity moves for the others to bound it (NaN in `sobol.parquet`)."
+        );
+    }
+    let _ = writeln!(s, "\n{}\n", reading(run, qi, sob));
+}
+
+/// The picture and the run's facts.
+fn facts_section(s: &mut String, run: &SensRun) {
+    let o = &run.options;
+    let md = crate::text::markdown;
     let _ = writeln!(s, "![Sobol' indices](sobol.svg)\n\n## Run facts\n\n| fact | value |\n|---|---|");
     let _ = writeln!(
         s,
@@ -227,8 +246,6 @@ pub fn write_report(tx: crate::io::OutputDir, run: &SensRun) -> Result<()> {
         run.runs as f64 / run.wall_time_s,
         run.case_steps as f64 / run.wall_time_s
     );
-    write_atomic(&dir.join("report.md"), s.as_bytes())?;
-    tx.commit()
 }
 
 /// A number of the indices table, or "no estimate" (NaN).
