@@ -3,7 +3,7 @@
 //! and the intermediate thresholds, the inputs, the design point in engineering units, the run's
 //! facts and a plain reading.
 
-use super::facts::RareRun;
+use super::facts::{RareFacts, RareRun};
 use crate::error::Result;
 use crate::io::plot::{force_axis, write_svg, Panel, Series, Style};
 use crate::io::write_atomic;
@@ -63,6 +63,19 @@ pub fn write_report(dir: &Path, run: &RareRun, command: &str) -> Result<()> {
     let title = if f.title.is_empty() { &f.study } else { &f.title };
     let _ = writeln!(s, "# Rare event: P({} > {}) — {title}\n", f.quantity, f.threshold);
     let _ = writeln!(s, "```sh\n{command}\n```\n");
+    result_table(&mut s, f);
+    let _ = writeln!(s, "## Reading\n\n{}\n", reading(run));
+    let _ = writeln!(s, "![tail curve](tail.svg)\n");
+    levels_table(&mut s, f);
+    inputs_section(&mut s, f);
+    design_point_section(&mut s, f);
+    run_section(&mut s, f);
+    write_atomic(&dir.join("report.md"), s.as_bytes())
+}
+
+/// The result: the estimate (of T, or of the last threshold reached), its CoV and interval, the
+/// cost against crude Monte Carlo, the runs not ok and why the run stopped.
+fn result_table(s: &mut String, f: &RareFacts) {
     let pct = 100.0 * f.level;
     let _ = writeln!(s, "| result | value |\n|---|---|");
     if f.probability <= 0.0 {
@@ -115,8 +128,10 @@ pub fn write_report(dir: &Path, run: &RareRun, command: &str) -> Result<()> {
         100.0 * f.max_undecided_share
     );
     let _ = writeln!(s, "| stop | {} |\n", f.stop);
-    let _ = writeln!(s, "## Reading\n\n{}\n", reading(run));
-    let _ = writeln!(s, "![tail curve](tail.svg)\n");
+}
+
+/// Per level: its threshold, conditional probability, samples, chains and their statistics.
+fn levels_table(s: &mut String, f: &RareFacts) {
     let _ = writeln!(s, "## Levels\n");
     let _ = writeln!(
         s,
@@ -140,6 +155,10 @@ pub fn write_report(dir: &Path, run: &RareRun, command: &str) -> Result<()> {
             l.n_rejected_undecided
         );
     }
+}
+
+/// The random inputs and their correlations.
+fn inputs_section(s: &mut String, f: &RareFacts) {
     let _ = writeln!(s, "\n## Inputs\n\n| parameter | distribution |\n|---|---|");
     for (n, d) in &f.inputs {
         let _ = writeln!(s, "| `{n}` | {d} |");
@@ -147,6 +166,10 @@ pub fn write_report(dir: &Path, run: &RareRun, command: &str) -> Result<()> {
     for (a, b, r) in &f.correlations {
         let _ = writeln!(s, "\nRank (Spearman) correlation {r} between `{a}` and `{b}` (Gaussian copula).");
     }
+}
+
+/// The design point, or that there is none.
+fn design_point_section(s: &mut String, f: &RareFacts) {
     let _ = writeln!(s, "\n## Design point\n");
     match (&f.design_point, f.design_point_quantity) {
         (Some(dp), Some(y)) => {
@@ -165,6 +188,10 @@ pub fn write_report(dir: &Path, run: &RareRun, command: &str) -> Result<()> {
             let _ = writeln!(s, "No sample exceeded {}: there is no design point.", f.threshold);
         }
     }
+}
+
+/// The run's facts.
+fn run_section(s: &mut String, f: &RareFacts) {
     let _ = writeln!(s, "\n## Run\n\n| fact | value |\n|---|---|");
     let _ = writeln!(s, "| study | `{}` |", f.study);
     let _ = writeln!(s, "| railimpact version | {} |", f.version);
@@ -179,7 +206,6 @@ pub fn write_report(dir: &Path, run: &RareRun, command: &str) -> Result<()> {
         f.model_runs as f64 / f.wall_time_s,
         f.case_steps as f64 / f.wall_time_s
     );
-    write_atomic(&dir.join("report.md"), s.as_bytes())
 }
 
 /// A plain-language reading of the result: only what the samples support (no probability of T
