@@ -2,10 +2,10 @@
 //! time through the one pipeline, each chunk checkpointed (when asked) and counted by the first
 //! pass ([`super::tally`]) and the CoV tracker ([`super::cov`]) before the next is computed.
 //!
-//! In: a study with distributions and [`McOptions`]. Out: an [`McRun`] (the second pass made by
-//! [`McRun::from_cases`]). Case `i`'s inputs depend only on `(seed, i)`
-//! ([`crate::sampling::design`]), and a chunk starts at a multiple of its size whichever shard it
-//! is in, so a resumed, sharded or re-threaded run computes the same cases.
+//! In: a study with distributions and [`McOptions`] (checked first by [`McOptions::check`]).
+//! Out: an [`McRun`] (the second pass made by [`McRun::from_cases`]). Case `i`'s inputs depend
+//! only on `(seed, i)` ([`crate::sampling::design`]), and a chunk starts at a multiple of its size
+//! whichever shard it is in, so a resumed, sharded or re-threaded run computes the same cases.
 
 use super::case_stream::CaseChunks;
 use super::checkpoint::{Checkpoint, RunArgs};
