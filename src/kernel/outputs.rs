@@ -10,16 +10,18 @@
 //! `slip_away_from_impact_lading_<i>_m` (max of x_i − x_c, >= 0); the work terms `work_gear_j`,
 //! `work_friction_j`, `work_damping_j`, `work_lashing_break_j`, and `work_plastic_j` (yielding
 //! and crushing) where an element can deform; the 0/1 flags
-//! `loop_speed_extrapolated` (the impact speed lies outside the tested loops, whose nearest one
-//! was used) and `gear_solid` (a gear closed past its solid travel); and each element's outputs,
+//! `loop_speed_extrapolated` (a coupling picked its loop at a speed outside the tested loops,
+//! whose nearest one was used) and `gear_solid` (a gear or buffer closed past its solid travel,
+//! `CouplingLaw::solid_travel_m`); and each element's outputs,
 //! `peak_force_<NAME>_n`, `broken_<NAME>`, `broken_free_<NAME>`, `yielded_<NAME>`,
 //! `permanent_stretch_<NAME>_m` and `crushed_depth_<NAME>_m` as its kind and parameters give
 //! them (`model::element::Output`); then, for a line given car by car (more than two
 //! cars, or brakes; `Topology::per_coupling_outputs`), `work_brake_j` and, per coupling `i`
 //! counted from the impact end (1 = the impact coupling, then the struck group's away from it,
 //! then the striking group's away from it), `peak_coupler_force_<i>_n` (largest buff force),
-//! `peak_draft_force_<i>_n` (largest draft force) and `max_gear_travel_<i>_m` (largest travel of
-//! one gear in buff or draft). `peak_coupler_force_n` is the largest buff force of any coupling,
+//! `peak_draft_force_<i>_n` (largest draft force), `max_gear_travel_<i>_m` (largest travel of
+//! one gear or buffer in buff or draft) and the largest value of each of its kind's internal
+//! states (`max_unit_stroke_<i>_m`: `CouplingLaw::STATE_OUTPUTS`). `peak_coupler_force_n` is the largest buff force of any coupling,
 //! `max_gear_travel_m` the largest travel of any, and a car's acceleration column is named after
 //! the car (`peak_accel_<CAR>_m_s2`). Slips are measured from the lading's own car, "towards the
 //! impact" towards that car's impacted end (a final slip is negative towards it). `status` is

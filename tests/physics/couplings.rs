@@ -211,3 +211,27 @@ fn every_kind_gives_the_same_bits_on_lanes_as_on_the_scalar_path() {
         }
     }
 }
+
+/// Every study shipped before the coupling kinds gives, through the interface, the outputs the
+/// binary of commit 766e96f gave it, bit for bit (`simulate --json` of each study at that commit,
+/// in `tests/fixtures/shipped_studies_before_kinds.json`).
+#[test]
+fn every_shipped_study_keeps_its_bits_through_the_coupling_interface() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join("tests/fixtures/shipped_studies_before_kinds.json")).unwrap();
+    let stored: serde_json::Map<String, serde_json::Value> = serde_json::from_str(&text).unwrap();
+    assert!(stored.len() >= 13, "every study of before: {}", stored.len());
+    for (file, want) in &stored {
+        let st = railimpact::study::load_study(&root.join("studies").join(file), &[]).expect("a shipped study");
+        let s = setup(&st, &gear_fit(&st).unwrap());
+        let (out, _) = simulate_with(&s, &mut NoObserver);
+        let want = want.as_object().unwrap();
+        let got = out.numeric_columns(&s.topology);
+        assert_eq!(got.len() + 1, want.len(), "{file}: the same columns and status");
+        for (name, v) in &got {
+            let w = want[name].as_f64().unwrap_or_else(|| panic!("{file}: column {name} was not there"));
+            assert_eq!(v.to_bits(), w.to_bits(), "{file} {name}: {v} vs {w}");
+        }
+        assert_eq!(want["status"].as_str(), Some(out.status.as_str()), "{file}");
+    }
+}
