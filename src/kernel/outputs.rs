@@ -301,7 +301,7 @@ impl CaseOutputs {
                 f(&|| format!("peak_draft_force_{}_n", i + 1), self.coupling_peak_draft_force_n[i]);
                 f(&|| format!("max_gear_travel_{}_m", i + 1), self.coupling_max_travel_m[i]);
             }
-            let base = 2 * topo.n_bodies() + 4;
+            let base = topo.first_state();
             for (i, &k) in topo.coupling_order().iter().enumerate() {
                 for (n, stem) in topo.couplings[k].state_outputs().iter().enumerate() {
                     let v = self.coupling_max_state[topo.state_offset[k] - base + n];

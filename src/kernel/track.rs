@@ -189,7 +189,7 @@ pub(crate) fn observe_extremes<L: Lane>(
         track.peak_buff_force_n[k] = keep_max(running, track.peak_buff_force_n[k], c.buff_force_n);
         track.peak_draft_force_n[k] = keep_max(running, track.peak_draft_force_n[k], c.draft_force_n);
     }
-    let base = 2 * topo.n_bodies() + 4;
+    let base = topo.first_state();
     for (i, m) in track.max_state.iter_mut().enumerate() {
         *m = keep_max(running, *m, y[base + i]);
     }

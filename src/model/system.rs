@@ -122,7 +122,7 @@ impl Topology {
     /// The topology with coupling `k` of kind `kinds[k]` (one per coupling, in line order).
     pub fn with_couplings(mut self, kinds: Vec<CouplingKind>) -> Self {
         assert_eq!(kinds.len(), self.n_couplings(), "one kind per coupling");
-        let mut at = 2 * self.n_bodies() + 4;
+        let mut at = self.first_state();
         self.state_offset = kinds
             .iter()
             .map(|k| {
@@ -220,7 +220,12 @@ impl Topology {
     /// Length of the state vector.
     #[inline(always)]
     pub fn state_len(&self) -> usize {
-        2 * self.n_bodies() + 4 + self.n_states()
+        self.first_state() + self.n_states()
+    }
+    /// Index of the couplings' first internal state (after the four works).
+    #[inline(always)]
+    pub fn first_state(&self) -> usize {
+        2 * self.n_bodies() + 4
     }
     /// Index of body `b`'s displacement in the state.
     #[inline(always)]
@@ -307,10 +312,11 @@ pub fn derivatives<L: Lane>(
     let mut gear_power = zero;
     for k in 0..topo.n_couplings() {
         let kind = topo.couplings[k];
-        let at = topo.state_offset[k] - 2 * nb;
-        let z = &y[2 * nb + at..2 * nb + at + kind.states()];
+        let z = topo.states_of(k, y);
         let c = kind.force(&p.couplings[k], pos[k] - pos[k + 1], vel[k] - vel[k + 1], z);
         if kind.states() > 0 {
+            // `dwork` starts at the works, `w_gear()`, in the state.
+            let at = topo.state_offset[k] - topo.w_gear();
             kind.rates(&p.couplings[k], &c, z, &mut dwork[at..at + kind.states()]);
         }
         force[k] = force[k] - c.force_n;
